@@ -1,0 +1,5 @@
+"""``python -m aerodb`` runs the ``aerodb`` command line."""
+
+from .cli import main
+
+main()

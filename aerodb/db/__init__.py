@@ -1,0 +1,3 @@
+"""The versioned aerodynamic coefficient database."""
+
+__all__: list[str] = []

@@ -1,0 +1,3 @@
+"""Figures and the HTML/Markdown case comparison report."""
+
+__all__: list[str] = []

@@ -29,9 +29,11 @@ The tunnel's stagnation conditions (§4.1: p0 = 4.1 bar, T0 = 298 K):
 from __future__ import annotations
 
 import math
+from collections.abc import Mapping
 from dataclasses import dataclass, field
+from typing import Any
 
-from .errors import ReferenceValueError
+from .errors import CaseFileError, ReferenceValueError
 
 __all__ = ["DEFAULT_GAMMA", "DEFAULT_GAS_CONSTANT", "FreeStream", "sutherland_viscosity"]
 
@@ -141,6 +143,63 @@ class FreeStream:
         t = t0 / ratio
         p = p0 * ratio ** (-gamma / (gamma - 1.0))
         return cls(mach, p, t, gamma, gas_constant, basis="stagnation")
+
+    @classmethod
+    def from_mapping(cls, table: Mapping[str, Any], *, where: str = "[flow]") -> FreeStream:
+        """Free stream from a case file's ``[flow]`` table.
+
+        Accepted keys: ``mach`` and either ``p_pa`` + ``t_k`` (static) or
+        ``p0_pa`` + ``t0_k`` (stagnation); optional ``gamma`` and
+        ``gas_constant``.  Anything else, a missing key or a non-number raises
+        :class:`~cfd_postproc.errors.CaseFileError` naming the key.
+
+        Parameters
+        ----------
+        table : mapping
+            The parsed TOML table.
+        where : str
+            Where the table comes from, for messages (e.g. ``"case.toml [flow]"``).
+        """
+        allowed = {"mach", "p_pa", "t_k", "p0_pa", "t0_k", "gamma", "gas_constant"}
+        unknown = sorted(set(table) - allowed)
+        if unknown:
+            msg = (
+                f"{where}: unknown key(s) {', '.join(unknown)}; "
+                f"allowed: {', '.join(sorted(allowed))}"
+            )
+            raise CaseFileError(msg)
+
+        def number(key: str) -> float:
+            if key not in table:
+                msg = f"{where}: missing key {key!r}"
+                raise CaseFileError(msg)
+            value = table[key]
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                msg = f"{where}: key {key!r} must be a number, got {value!r}"
+                raise CaseFileError(msg)
+            return float(value)
+
+        gas = {
+            "gamma": number("gamma") if "gamma" in table else DEFAULT_GAMMA,
+            "gas_constant": number("gas_constant")
+            if "gas_constant" in table
+            else DEFAULT_GAS_CONSTANT,
+        }
+        static = "p_pa" in table or "t_k" in table
+        stagnation = "p0_pa" in table or "t0_k" in table
+        if static == stagnation:
+            msg = (
+                f"{where}: give either p_pa and t_k (static) or p0_pa and t0_k "
+                "(stagnation), not both or neither"
+            )
+            raise CaseFileError(msg)
+        try:
+            if static:
+                return cls.from_static(number("mach"), number("p_pa"), number("t_k"), **gas)
+            return cls.from_stagnation(number("mach"), number("p0_pa"), number("t0_k"), **gas)
+        except ReferenceValueError as exc:
+            msg = f"{where}: {exc}"
+            raise CaseFileError(msg) from exc
 
     @property
     def rho(self) -> float:

@@ -23,6 +23,16 @@ __all__ = ["COMMANDS", "cli", "main", "run_safely"]
 
 COMMANDS: dict[str, str] = {
     # name: "module:attribute"   (keep sorted within each block)
+    # coefficient database (aerodb.db)
+    "diff": "aerodb.db.cli:diff_cmd",
+    "export": "aerodb.db.cli:export_cmd",
+    "ingest": "aerodb.db.cli:ingest_cmd",
+    "init": "aerodb.db.cli:init_cmd",
+    "log": "aerodb.db.cli:log_cmd",
+    "query": "aerodb.db.cli:query_cmd",
+    "regress": "aerodb.db.cli:regress_cmd",
+    "revert": "aerodb.db.cli:revert_cmd",
+    "tag": "aerodb.db.cli:tag_cmd",
 }
 
 DEFAULT_DB = "aerodb.sqlite"

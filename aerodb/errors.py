@@ -24,7 +24,13 @@ subclasses under its own heading)::
     │   ├── ConcurrentWriteError             retry the write
     │   ├── UnknownRefError (KeyError)       commit/tag/time that does not resolve
     │   ├── VocabularyError (ValueError)     unknown coefficient name, unit, ...
-    │   └── IngestError (ValueError)
+    │   ├── IngestError (ValueError)
+    │   │   └── RecordFileError (InputFileError)  a record file that does not parse (file, line)
+    │   ├── DatabaseConnectionError          cannot open / reach the database
+    │   ├── TagError (ValueError)            a tag name that is invalid or already taken
+    │   ├── RevertConflictError              a revert that later commits have overtaken
+    │   ├── IntegrityCheckError              the stored history fails its invariants
+    │   └── CheckDataError (ValueError)      a DAVE-ML file whose checkData does not reproduce
     ├── RegressionFailure (AssertionError)   values drifted from a reference table
     └── WorkflowError (RuntimeError)         `aerodb run`
 """
@@ -37,17 +43,23 @@ __all__ = [
     "AerodbError",
     "CalibrationError",
     "ConcurrentWriteError",
+    "CheckDataError",
     "ConfigError",
+    "DatabaseConnectionError",
     "DatabaseError",
     "FitConvergenceError",
     "IdentificationError",
     "IngestError",
     "InputFileError",
+    "IntegrityCheckError",
     "LayoutError",
+    "RecordFileError",
     "RecordingError",
     "RegressionFailure",
+    "RevertConflictError",
     "SchemaError",
     "StereoError",
+    "TagError",
     "TrackingError",
     "TriangulationError",
     "UnknownRefError",
@@ -167,6 +179,30 @@ class VocabularyError(DatabaseError, ValueError):
 
 class IngestError(DatabaseError, ValueError):
     """Data that cannot be ingested (conflicts, missing fields)."""
+
+
+class RecordFileError(InputFileError, IngestError):
+    """A record file (CSV, TOML, JSON, DAVE-ML) that does not parse; names the file and line."""
+
+
+class DatabaseConnectionError(DatabaseError):
+    """The database cannot be opened or reached (missing file, driver, server)."""
+
+
+class TagError(DatabaseError, ValueError):
+    """A tag name that is not allowed or already taken (tags never move)."""
+
+
+class RevertConflictError(DatabaseError):
+    """A revert whose values were changed again by later commits."""
+
+
+class IntegrityCheckError(DatabaseError):
+    """The stored history violates one of its invariants (see ``Database.verify``)."""
+
+
+class CheckDataError(DatabaseError, ValueError):
+    """A DAVE-ML file whose embedded ``checkData`` is not reproduced by its tables."""
 
 
 # ------------------------------------------------------- regression, workflow

@@ -1,0 +1,30 @@
+"""Reading a text file for the record readers, with the errors they share."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+from ...errors import RecordFileError
+
+__all__ = ["load_json", "read_text"]
+
+
+def read_text(path: str | Path, *, encoding: str = "utf-8") -> str:
+    """Return the text of a file; a missing, unreadable or non-UTF-8 file is a RecordFileError."""
+    try:
+        return Path(path).read_text(encoding=encoding)
+    except OSError as exc:
+        raise RecordFileError(path, f"cannot read: {exc.strerror}") from None
+    except UnicodeDecodeError as exc:
+        raise RecordFileError(path, f"not UTF-8 text ({exc.reason})") from None
+
+
+def load_json(path: str | Path) -> Any:
+    """Parse a JSON file; invalid JSON is a RecordFileError naming the line."""
+    text = read_text(path)
+    try:
+        return json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise RecordFileError(path, f"invalid JSON: {exc.msg}", line=exc.lineno) from None

@@ -1,0 +1,446 @@
+"""Reading the database: values as of a commit, their history, and diffs.
+
+Every function returns a :class:`pandas.DataFrame` (one row per value) with
+the columns of :data:`QUERY_COLUMNS`: the value and its conventions, the
+configuration, the condition (SI, angles in radians), the source, the
+provenance, the value's ``key`` and the ``commit`` that stored this version.
+``value_si`` is the value per radian, rates in the ballistic normalisation
+q·d/V, so values given per degree or in the aircraft normalisation compare.
+
+Filters (all optional, combined with AND; a list means "any of"):
+``coefficient`` (vocabulary names or aliases), ``configuration`` (the model
+name), ``variant``, ``source_kind``, ``mach_min``/``mach_max`` (inclusive), and
+exact matches on ``program``, ``facility``, ``test_number``, ``grade``,
+``rating``, ``moment_ref``.  ``as_of`` is any reference of
+:meth:`aerodb.db.store.Database.resolve`; the default is HEAD.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from ..errors import DatabaseError
+from . import vocabulary as voc
+from .records import (
+    CONDITION_FIELDS,
+    CONFIGURATION_FIELDS,
+    MOMENT_REF_FIELDS,
+    PAYLOAD_COLUMNS,
+    SOURCE_FIELDS,
+)
+from .store import Commit, Database, open_db
+
+__all__ = ["QUERY_COLUMNS", "DiffResult", "diff", "history", "query"]
+
+_SELECT: tuple[tuple[str, str], ...] = (
+    *(
+        (c, f"v.{c}")
+        for c in (
+            "coefficient",
+            "value",
+            "unit",
+            "uncertainty",
+            "uncertainty_kind",
+            "ci95_low",
+            "ci95_high",
+        )
+    ),
+    *((c, f"g.{c}") for c in CONFIGURATION_FIELDS),
+    *((c, f"c.{c}") for c in CONDITION_FIELDS),
+    ("source_kind", "s.kind"),
+    *((c, f"s.{c}") for c in SOURCE_FIELDS[1:]),
+    *(
+        (c, f"v.{c}")
+        for c in (
+            *MOMENT_REF_FIELDS,
+            "ref_length_m",
+            "ref_area_m2",
+            "normalisation",
+            "grade",
+            "rating",
+            "note",
+        )
+    ),
+    ("software", "p.software"),
+    ("parameters", "p.parameters"),
+    ("provenance_id", "v.provenance_id"),
+    ("key", "v.key_digest"),
+    ("added_seq", "v.added_seq"),
+    ("removed_seq", "v.removed_seq"),
+)
+_NUMERIC_COLUMNS = (
+    *CONDITION_FIELDS,
+    "value",
+    "uncertainty",
+    "ci95_low",
+    "ci95_high",
+    "cg_x_m",
+    "moment_ref_x_m",
+    "ref_length_m",
+    "ref_area_m2",
+)
+_TEXT_COLUMNS = tuple(
+    n for n, _ in _SELECT if n not in _NUMERIC_COLUMNS + ("added_seq", "removed_seq")
+)
+_FROM = (
+    "FROM coefficient_values v "
+    "JOIN configurations g ON g.id = v.configuration_id "
+    "JOIN conditions c ON c.id = v.condition_id "
+    "JOIN sources s ON s.id = v.source_id "
+    "LEFT JOIN provenance p ON p.id = v.provenance_id"
+)
+_EXACT = {
+    "configuration": "g.model",
+    "variant": "g.variant",
+    "program": "s.program",
+    "facility": "s.facility",
+    "test_number": "s.test_number",
+    "grade": "v.grade",
+    "rating": "v.rating",
+    "moment_ref": "v.moment_ref",
+}
+_SORT = [
+    "model",
+    "variant",
+    "source_kind",
+    "program",
+    "facility",
+    "test_number",
+    "citation",
+    "coefficient",
+    "moment_ref",
+    "mach",
+    "alpha_rad",
+    "roll_rad",
+    "reynolds",
+    "key",
+]
+
+QUERY_COLUMNS: tuple[str, ...] = (
+    *(name for name, _ in _SELECT if name not in ("added_seq", "removed_seq", "provenance_id")),
+    "value_si",
+    "inputs",
+    "commit",
+    "committed_at",
+)
+"""Columns of :func:`query`'s DataFrame (``inputs`` is a tuple of (path, sha256))."""
+
+
+def _as_list(x: Any) -> list[Any] | None:
+    if x is None:
+        return None
+    if isinstance(x, str) or not isinstance(x, Iterable):
+        return [x]
+    return list(x)
+
+
+def _filters(
+    coefficient: Any = None,
+    configuration: Any = None,
+    variant: Any = None,
+    source_kind: Any = None,
+    mach_min: float | None = None,
+    mach_max: float | None = None,
+    **exact: Any,
+) -> tuple[list[str], list[Any]]:
+    where: list[str] = []
+    params: list[Any] = []
+
+    def add_in(expr: str, values: list[Any]) -> None:
+        where.append(f"{expr} IN ({', '.join('?' * len(values))})")
+        params.extend(values)
+
+    coefs = _as_list(coefficient)
+    if coefs:
+        add_in("v.coefficient", [voc.canonical_coefficient(c).name for c in coefs])
+    kinds = _as_list(source_kind)
+    if kinds:
+        add_in("s.kind", [voc.canonical_source_kind(k) for k in kinds])
+    exact = {"configuration": configuration, "variant": variant, **exact}
+    for name, value in exact.items():
+        if name not in _EXACT:
+            raise DatabaseError(
+                f"unknown filter {name!r}; accepted: coefficient, source_kind, mach_min, mach_max, "
+                + ", ".join(_EXACT)
+            )
+        values = _as_list(value)
+        if values:
+            add_in(_EXACT[name], values)
+    if mach_min is not None:
+        where.append("c.mach >= ?")
+        params.append(float(mach_min))
+    if mach_max is not None:
+        where.append("c.mach <= ?")
+        params.append(float(mach_max))
+    return where, params
+
+
+def _valid(at: str = "?") -> str:
+    return f"(v.added_seq <= {at} AND (v.removed_seq IS NULL OR v.removed_seq > {at}))"
+
+
+def _fetch(db: Database, where: Sequence[str], params: Sequence[Any]) -> pd.DataFrame:
+    names = [n for n, _ in _SELECT]
+    text = f"SELECT {', '.join(e for _, e in _SELECT)} {_FROM}"
+    if where:
+        text += " WHERE " + " AND ".join(where)
+    rows = db.execute(text, params).fetchall()
+    df = pd.DataFrame.from_records(rows, columns=names)
+    for name in _NUMERIC_COLUMNS:
+        df[name] = df[name].astype("float64")
+    for name in _TEXT_COLUMNS:
+        col = df[name].astype(object)
+        df[name] = col.where(col.notna(), None)  # text columns: object dtype, missing is None
+    factor = np.ones(len(df))
+    for (unit, norm), idx in df.groupby(["unit", "normalisation"], dropna=False).groups.items():
+        factor[np.asarray(idx)] = voc.si_factor(unit, None if pd.isna(norm) else norm)
+    df["value_si"] = df["value"].to_numpy() * factor
+    df["inputs"] = _inputs(db, df["provenance_id"])
+    commits = {c.seq: c for c in db.commits()}
+    df["commit"] = [commits[int(s)].id for s in df["added_seq"]]
+    df["committed_at"] = [commits[int(s)].committed_at for s in df["added_seq"]]
+    return df
+
+
+def _inputs(db: Database, pids: pd.Series) -> list[tuple[tuple[str, str], ...]]:
+    wanted = sorted({p for p in pids if isinstance(p, str)})
+    found: dict[str, list[tuple[str, str]]] = {}
+    for start in range(0, len(wanted), 500):
+        part = wanted[start : start + 500]
+        rows = db.execute(
+            "SELECT provenance_id, path, sha256 FROM provenance_inputs "
+            f"WHERE provenance_id IN ({', '.join('?' * len(part))}) "
+            "ORDER BY provenance_id, position",
+            part,
+        ).fetchall()
+        for pid, path, sha in rows:
+            found.setdefault(pid, []).append((path, sha))
+    return [tuple(found.get(p, ())) if isinstance(p, str) else () for p in pids]
+
+
+def _finish(df: pd.DataFrame, extra: Sequence[str] = ()) -> pd.DataFrame:
+    df = df.sort_values(_SORT, na_position="first", kind="stable", ignore_index=True)
+    return df[[*QUERY_COLUMNS, *extra]]
+
+
+def _db(db: Database | str) -> tuple[Database, bool]:
+    if isinstance(db, Database):
+        return db, False
+    return open_db(str(db)), True
+
+
+def query(
+    db: Database | str,
+    *,
+    coefficient: str | Sequence[str] | None = None,
+    configuration: str | Sequence[str] | None = None,
+    variant: str | Sequence[str] | None = None,
+    source_kind: str | Sequence[str] | None = None,
+    mach_min: float | None = None,
+    mach_max: float | None = None,
+    as_of: Any = None,
+    **exact: Any,
+) -> pd.DataFrame:
+    """Return the values as of a commit (default HEAD), filtered; see the module docstring.
+
+    Examples
+    --------
+    >>> query(db, coefficient="Cmα", configuration="DREV-ISL", mach_min=1.9,
+    ...       mach_max=2.1, as_of="paper-v1")  # doctest: +SKIP
+    """
+    database, owned = _db(db)
+    try:
+        seq = database.as_of_seq(as_of)
+        where, params = _filters(
+            coefficient, configuration, variant, source_kind, mach_min, mach_max, **exact
+        )
+        df = _fetch(database, [_valid(), *where], [seq, seq, *params])
+        return _finish(df)
+    finally:
+        if owned:
+            database.close()
+
+
+def history(db: Database | str, **filters: Any) -> pd.DataFrame:
+    """Every stored version of the matching values, with the commits that added and closed them.
+
+    Takes the filters of :func:`query` (not ``as_of``).  Columns: those of
+    :func:`query` plus ``removed_commit`` (``None`` while current).
+    """
+    database, owned = _db(db)
+    try:
+        where, params = _filters(**filters)
+        df = _fetch(database, where, params)
+        commits = {c.seq: c.id for c in database.commits()}
+        df["removed_commit"] = [None if pd.isna(s) else commits[int(s)] for s in df["removed_seq"]]
+        return _finish(df, ["removed_commit"])
+    finally:
+        if owned:
+            database.close()
+
+
+@dataclass(frozen=True)
+class DiffResult:
+    """The difference between the database as of two commits.
+
+    Attributes
+    ----------
+    a, b : Commit
+        The two commits (``b`` is compared against ``a``).
+    table : pandas.DataFrame
+        One row per added, removed or changed value: ``change`` (``added``,
+        ``removed``, ``changed``, or ``within_tolerance`` when kept), ``key``,
+        the identifying columns, ``value_a``/``value_b`` with ``unit_a``/
+        ``unit_b``, ``delta`` (= value_si_b − value_si_a, per radian),
+        ``rel_delta`` (delta / |value_si_a|) and ``fields`` (the payload fields
+        that differ, comma-separated).
+    n_added, n_removed, n_changed, n_within_tolerance : int
+    """
+
+    a: Commit
+    b: Commit
+    table: pd.DataFrame
+    n_added: int
+    n_removed: int
+    n_changed: int
+    n_within_tolerance: int
+
+    @property
+    def identical(self) -> bool:
+        """True when nothing was added, removed or changed beyond the tolerance."""
+        return not (self.n_added or self.n_removed or self.n_changed)
+
+
+_ID_COLUMNS = [
+    "key",
+    "coefficient",
+    "model",
+    "variant",
+    "source_kind",
+    "program",
+    "facility",
+    "test_number",
+    "mach",
+    "alpha_rad",
+    "moment_ref",
+]
+_FIELD_NAMES = [c for c in PAYLOAD_COLUMNS if c != "provenance_id"] + ["provenance_id"]
+
+
+def _same(x: Any, y: Any) -> bool:
+    if x is None or (isinstance(x, float) and np.isnan(x)):
+        return y is None or (isinstance(y, float) and np.isnan(y))
+    return bool(x == y)
+
+
+def diff(
+    db: Database | str,
+    ref_a: Any,
+    ref_b: Any = "HEAD",
+    *,
+    atol: float = 0.0,
+    rtol: float = 0.0,
+    keep_within: bool = False,
+    **filters: Any,
+) -> DiffResult:
+    """Values added, removed and changed between two commits.
+
+    Parameters
+    ----------
+    db : Database or str
+    ref_a, ref_b : reference
+        Any form :meth:`~aerodb.db.store.Database.resolve` accepts.
+    atol, rtol : float
+        A change of the value alone with |Δ| ≤ atol + rtol·|value_a| (in SI,
+        per radian) counts as ``within_tolerance``, not as changed.  Changes of
+        any other field (unit, uncertainty, grade, provenance, ...) always count.
+    keep_within : bool
+        Keep the within-tolerance rows in the table.
+    **filters
+        The filters of :func:`query`: the diff of a query between versions.
+    """
+    if atol < 0 or rtol < 0:
+        raise DatabaseError("diff tolerances must be non-negative")
+    database, owned = _db(db)
+    try:
+        a, b = database.resolve(ref_a), database.resolve(ref_b)
+        where, params = _filters(**filters)
+        only_a = _fetch(
+            database, [_valid(), f"NOT {_valid()}", *where], [a.seq, a.seq, b.seq, b.seq, *params]
+        )
+        only_b = _fetch(
+            database, [_valid(), f"NOT {_valid()}", *where], [b.seq, b.seq, a.seq, a.seq, *params]
+        )
+    finally:
+        if owned:
+            database.close()
+    ia = only_a.set_index("key", drop=False)
+    ib = only_b.set_index("key", drop=False)
+    out: list[dict[str, Any]] = []
+    n_within = 0
+    for key in ib.index.difference(ia.index):
+        out.append(_diff_row("added", None, ib.loc[key]))
+    for key in ia.index.difference(ib.index):
+        out.append(_diff_row("removed", ia.loc[key], None))
+    for key in ia.index.intersection(ib.index):
+        ra, rb = ia.loc[key], ib.loc[key]
+        fields = [f for f in _FIELD_NAMES if not _same(ra[f], rb[f])]
+        row = _diff_row("changed", ra, rb, fields)
+        if fields == ["value"] and abs(row["delta"]) <= atol + rtol * abs(ra["value_si"]):
+            n_within += 1
+            if not keep_within:
+                continue
+            row["change"] = "within_tolerance"
+        out.append(row)
+    cols = [
+        "change",
+        *_ID_COLUMNS,
+        "value_a",
+        "value_b",
+        "unit_a",
+        "unit_b",
+        "delta",
+        "rel_delta",
+        "fields",
+    ]
+    table = pd.DataFrame(out, columns=cols)
+    order = {"removed": 0, "changed": 1, "within_tolerance": 2, "added": 3}
+    table = table.sort_values(
+        ["model", "variant", "coefficient", "mach", "change"],
+        key=lambda s: s.map(order) if s.name == "change" else s,
+        kind="stable",
+        ignore_index=True,
+    )
+    counts = table["change"].value_counts()
+    return DiffResult(
+        a,
+        b,
+        table,
+        int(counts.get("added", 0)),
+        int(counts.get("removed", 0)),
+        int(counts.get("changed", 0)),
+        n_within,
+    )
+
+
+def _diff_row(change: str, ra: Any, rb: Any, fields: Sequence[str] = ()) -> dict[str, Any]:
+    ref = rb if rb is not None else ra
+    row = {c: ref[c] for c in _ID_COLUMNS}
+    row["change"] = change
+    row["value_a"] = None if ra is None else ra["value"]
+    row["value_b"] = None if rb is None else rb["value"]
+    row["unit_a"] = None if ra is None else ra["unit"]
+    row["unit_b"] = None if rb is None else rb["unit"]
+    if ra is not None and rb is not None:
+        delta = float(rb["value_si"] - ra["value_si"])
+        row["delta"] = delta
+        row["rel_delta"] = delta / abs(ra["value_si"]) if ra["value_si"] != 0 else float("nan")
+    else:
+        row["delta"] = row["rel_delta"] = float("nan")
+    row["fields"] = ",".join("provenance" if f == "provenance_id" else f for f in fields)
+    return row

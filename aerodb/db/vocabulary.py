@@ -1,0 +1,278 @@
+"""The controlled vocabulary of the coefficient database.
+
+Every coefficient name, unit, normalisation, uncertainty kind, grade, rating and
+source kind that enters the database is mapped here to one canonical spelling;
+anything else is a :class:`~aerodb.errors.VocabularyError` that lists what is
+accepted.  Canonical coefficient names use the paper's symbols (``Cmα``,
+``Cmq+Cmα̇``); each also has ASCII aliases (``cm_alpha``, ``cmq_plus_cmadot``)
+for files and shells.  Aliases are matched exactly (case matters: in aircraft
+notation ``Cn`` is the yawing moment, not the normal force ``CN``).
+
+Kinds of coefficient and what they require:
+
+``static``
+    a force or moment coefficient (CX, CN, Cm, ...); unit ``1``.
+``slope``
+    a derivative with respect to an angle (CNα, Cmα); unit ``1/rad`` or ``1/deg``.
+``rate``
+    a derivative with respect to a non-dimensional angular rate (Cmq, Cmα̇);
+    unit ``1/rad`` or ``1/deg`` *and* a normalisation: ``qd/V`` (ballistic,
+    McCoy; the paper's Eq. 13) or ``qd/2V`` (aircraft).  The same damping gives
+    twice the coefficient in the aircraft normalisation.
+
+Moment coefficients additionally need a moment reference point and a reference
+length.  Every coefficient needs a reference area.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+from ..errors import VocabularyError
+
+__all__ = [
+    "COEFFICIENTS",
+    "GRADES",
+    "NORMALISATIONS",
+    "RATINGS",
+    "SOURCE_KINDS",
+    "UNCERTAINTY_KINDS",
+    "UNITS",
+    "Coefficient",
+    "canonical_coefficient",
+    "canonical_datum",
+    "canonical_grade",
+    "canonical_normalisation",
+    "canonical_rating",
+    "canonical_source_kind",
+    "canonical_uncertainty_kind",
+    "canonical_unit",
+    "si_factor",
+]
+
+
+@dataclass(frozen=True)
+class Coefficient:
+    """One entry of the coefficient vocabulary.
+
+    Attributes
+    ----------
+    name : str
+        Canonical name (the paper's symbol).
+    ascii : str
+        The ASCII alias used in files and column names (``cm_alpha``).
+    kind : {"static", "slope", "rate"}
+        What the coefficient is a derivative of (see the module docstring).
+    moment : bool
+        True for moment coefficients, which need a moment reference point and a
+        reference length.
+    description : str
+        One line saying what it is.
+    aliases : tuple of str
+        Further accepted spellings.
+    """
+
+    name: str
+    ascii: str
+    kind: str
+    moment: bool
+    description: str
+    aliases: tuple[str, ...] = ()
+
+
+_ADOT = "α\u0307"  # α with a combining dot above: α̇
+
+COEFFICIENTS: dict[str, Coefficient] = {
+    c.name: c
+    for c in (
+        Coefficient("CX0", "cx0", "static", False, "axial-force coefficient at zero incidence"),
+        Coefficient("CX", "cx", "static", False, "axial-force coefficient (positive rearward)"),
+        Coefficient("CN", "cn", "static", False, "normal-force coefficient"),
+        Coefficient("Cm", "cm", "static", True, "pitching-moment coefficient (nose-up positive)"),
+        Coefficient("CD0", "cd0", "static", False, "zero-yaw drag coefficient"),
+        Coefficient("CD", "cd", "static", False, "drag coefficient"),
+        Coefficient("CL", "cl", "static", False, "lift coefficient"),
+        Coefficient("CNα", "cn_alpha", "slope", False, "normal-force slope", ("CNa",)),
+        Coefficient("CLα", "cl_alpha", "slope", False, "lift slope", ("CLa",)),
+        Coefficient("Cmα", "cm_alpha", "slope", True, "pitching-moment slope", ("Cma",)),
+        Coefficient("Cmq", "cm_q", "rate", True, "pitch-damping derivative (rate q only)"),
+        Coefficient(
+            "Cm" + _ADOT, "cm_alphadot", "rate", True, "pitching moment due to α̇", ("Cmad",)
+        ),
+        Coefficient(
+            "Cmq+Cm" + _ADOT,
+            "cmq_plus_cmadot",
+            "rate",
+            True,
+            "pitch-damping sum, what a fixed-pivot rig or a range measures",
+            ("Cmq+Cmad", "cm_q_plus_cm_alphadot", "pdm"),
+        ),
+        Coefficient("CNq", "cn_q", "rate", False, "normal force due to pitch rate"),
+        Coefficient("CN" + _ADOT, "cn_alphadot", "rate", False, "normal force due to α̇", ("CNad",)),
+        Coefficient(
+            "CNq+CN" + _ADOT,
+            "cnq_plus_cnadot",
+            "rate",
+            False,
+            "pitch-damping force sum",
+            ("CNq+CNad", "cn_q_plus_cn_alphadot", "pdf"),
+        ),
+        Coefficient("Clp", "cl_p", "rate", True, "roll-damping derivative"),
+    )
+}
+
+_COEF_LOOKUP: dict[str, str] = {}
+for _c in COEFFICIENTS.values():
+    for _alias in (_c.name, _c.ascii, *_c.aliases):
+        _COEF_LOOKUP[_alias] = _c.name
+
+UNITS: dict[str, tuple[str, ...]] = {
+    "1": ("", "-", "nd", "dimensionless", "none"),
+    "1/rad": ("per_rad", "per rad", "/rad", "rad^-1", "rad-1", "1/radian"),
+    "1/deg": ("per_deg", "per deg", "/deg", "deg^-1", "deg-1", "1/degree"),
+}
+"""Units of coefficient values and their accepted spellings."""
+
+NORMALISATIONS: dict[str, tuple[str, ...]] = {
+    "qd/V": ("ballistic", "q*d/V", "q·d/V", "qd/v"),
+    "qd/2V": ("aircraft", "q*d/(2V)", "q·d/(2V)", "qd/(2V)", "qd/2v"),
+}
+"""Normalisations of rate derivatives: the non-dimensional rate is q·d/V or q·d/(2V)."""
+
+UNCERTAINTY_KINDS: dict[str, tuple[str, ...]] = {
+    "sigma": ("σ", "1sigma", "std", "standard_error", "standard error"),
+    "ci95": ("95%", "ci95_halfwidth", "95 % interval", "95% interval"),
+    "probable_error": ("pe", "PE", "probable error"),
+}
+"""What an ``uncertainty`` number is: one standard deviation, the half-width of a
+95 % interval, or the probable error (0.6745 σ, the range reports' PE)."""
+
+GRADES: dict[str, tuple[str, ...]] = {
+    "printed": ("table",),
+    "digitised": ("digitized",),
+    "computed": ("calculated",),
+}
+"""How a number was obtained: transcribed from a printed table, read off a
+figure, or computed (by this project's pipeline or a program)."""
+
+RATINGS: dict[str, tuple[str, ...]] = {
+    "A": (),
+    "A-": (),
+    "B": (),
+    "P": (),
+}
+"""Trust ratings of ``reference-aero-data.md``: A printed table of a primary report;
+A- the same, transcribed by a third party and not yet re-checked; B hand-digitised
+from a figure; P the target paper's own numbers."""
+
+SOURCE_KINDS: dict[str, tuple[str, ...]] = {
+    "cfd": ("CFD",),
+    "wind_tunnel": ("wind tunnel", "wind-tunnel", "tunnel", "WT"),
+    "free_flight": ("free flight", "free-flight", "range", "aeroballistic range"),
+    "literature": ("handbook", "prediction"),
+}
+"""How the number was obtained.  ``literature`` is for values whose method is none
+of the others (handbooks, semi-empirical predictions, compilations); a CFD result
+printed in a paper is ``cfd`` with ``grade = "printed"`` and the paper as citation."""
+
+DATUMS: dict[str, tuple[str, ...]] = {"nose": ("tip", "nose tip"), "base": ()}
+"""Where an axial position (CG, moment reference) is measured from."""
+
+_SI = {"1": 1.0, "1/rad": 1.0, "1/deg": 180.0 / math.pi}
+_NORM_TO_BALLISTIC = {None: 1.0, "qd/V": 1.0, "qd/2V": 0.5}
+
+
+def _canonical(value: object, table: dict[str, tuple[str, ...]], what: str, field: str) -> str:
+    if not isinstance(value, str):
+        raise VocabularyError(
+            f"{field}: expected a {what} (one of {', '.join(table)}), got {value!r}"
+        )
+    for name, aliases in table.items():
+        if value == name or value in aliases:
+            return name
+    low = value.strip().lower()
+    for name, aliases in table.items():
+        if low == name.lower() or low in (a.lower() for a in aliases):
+            return name
+    accepted = "; ".join(f"{n} ({', '.join(a)})" if a else n for n, a in table.items())
+    raise VocabularyError(f"{field}: unknown {what} {value!r}; accepted: {accepted}")
+
+
+def canonical_coefficient(name: object, field: str = "coefficient") -> Coefficient:
+    """Return the vocabulary entry of a coefficient name or alias.
+
+    Parameters
+    ----------
+    name : str
+        ``Cmα``, ``cm_alpha`` or ``Cma`` all give the entry ``Cmα``.
+    field : str
+        Named in the error message.
+
+    Raises
+    ------
+    VocabularyError
+        For a name outside the vocabulary; the message lists every accepted name.
+    """
+    if isinstance(name, str):
+        hit = _COEF_LOOKUP.get(name) or _COEF_LOOKUP.get(name.strip())
+        if hit is not None:
+            return COEFFICIENTS[hit]
+    accepted = ", ".join(f"{c.name} ({c.ascii})" for c in COEFFICIENTS.values())
+    raise VocabularyError(f"{field}: unknown coefficient {name!r}; accepted: {accepted}")
+
+
+def canonical_unit(unit: object, field: str = "unit") -> str:
+    """Canonical spelling of a unit: ``1``, ``1/rad`` or ``1/deg``."""
+    return _canonical(unit, UNITS, "unit", field)
+
+
+def canonical_normalisation(norm: object, field: str = "normalisation") -> str:
+    """Canonical spelling of a rate normalisation: ``qd/V`` or ``qd/2V``."""
+    return _canonical(norm, NORMALISATIONS, "normalisation", field)
+
+
+def canonical_uncertainty_kind(kind: object, field: str = "uncertainty_kind") -> str:
+    """Canonical uncertainty kind: ``sigma``, ``ci95`` or ``probable_error``."""
+    return _canonical(kind, UNCERTAINTY_KINDS, "uncertainty kind", field)
+
+
+def canonical_grade(grade: object, field: str = "grade") -> str:
+    """Canonical grade: ``printed``, ``digitised`` or ``computed``."""
+    return _canonical(grade, GRADES, "grade", field)
+
+
+def canonical_rating(rating: object, field: str = "rating") -> str:
+    """Canonical rating: ``A``, ``A-``, ``B`` or ``P``."""
+    if isinstance(rating, str) and rating.strip().upper() in RATINGS:
+        return rating.strip().upper()
+    return _canonical(rating, RATINGS, "rating", field)
+
+
+def canonical_source_kind(kind: object, field: str = "source_kind") -> str:
+    """Canonical source kind: ``cfd``, ``wind_tunnel``, ``free_flight`` or ``literature``."""
+    return _canonical(kind, SOURCE_KINDS, "source kind", field)
+
+
+def canonical_datum(datum: object, field: str = "datum") -> str:
+    """Canonical datum of an axial position: ``nose`` or ``base``."""
+    return _canonical(datum, DATUMS, "datum", field)
+
+
+def si_factor(unit: str, normalisation: str | None = None) -> float:
+    """Factor that turns a value into SI: per radian, rates in the ballistic normalisation.
+
+    Parameters
+    ----------
+    unit : str
+        Canonical unit.
+    normalisation : str or None
+        Canonical normalisation of a rate derivative (``qd/2V`` values are halved:
+        Cm = Cmq_a·q·d/(2V) = (Cmq_a/2)·q·d/V).
+
+    Returns
+    -------
+    float
+        Multiply the stored value by this.
+    """
+    return _SI[unit] * _NORM_TO_BALLISTIC[normalisation]

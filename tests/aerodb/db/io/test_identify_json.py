@@ -1,0 +1,116 @@
+"""Identification results (aerodb identify --json) to records."""
+
+from __future__ import annotations
+
+import json
+import math
+
+import pytest
+
+from aerodb.db import Condition, Configuration, ingest_records
+from aerodb.db.io.identify_json import records_from_identify
+from aerodb.db.query import query
+from aerodb.errors import IngestError, RecordFileError
+
+RESULT = {
+    "tests": [
+        {
+            "name": "#2",
+            "frequency_hz": {"value": 29.86, "sigma": 0.01, "ci95": [29.84, 29.88]},
+            "A_per_s": {"value": -11.09, "sigma": 0.2, "ci95": [-11.5, -10.7]},
+            "B_rad_per_s": 187.62,
+            "cm_alpha": {"value": -4.550, "sigma": 0.003, "ci95": [-4.556, -4.544]},
+            "cm_q": {"value": -37.1, "sigma": 0.7, "ci95": [-38.5, -35.7]},
+            "window_s": [0.02, 0.4],
+            "method": "damped sine, output error",
+            "inputs": [{"path": "miro/test2/attitude.csv", "sha256": "12" * 32}],
+        },
+        {"name": "#1", "cm_alpha": -4.471, "cm_alpha_sigma": 0.004},  # no damping: the paper's "-"
+    ],
+    "pooled": {
+        "cm_alpha": {"value": -4.49, "sigma": 0.03, "ci95": [-4.62, -4.36]},
+        "cm_q": {"value": -37.2, "sigma": 0.1, "ci95": [-38.1, -36.3]},
+    },
+}
+CASE = {
+    "configuration": Configuration("DREV-ISL", "cavity", 0.105, "base"),
+    "condition": Condition(2.0, p_pa=51122.0, t_k=166.7),
+    "ref_length_m": 0.040,
+    "moment_ref_x_m": 0.105,
+    "moment_ref_datum": "base",
+    "facility": "ISL trisonic wind tunnel, MiRo",
+}
+
+
+def test_tests_and_pooled_become_records(tmp_path):
+    p = tmp_path / "identify.json"
+    p.write_text(json.dumps(RESULT))
+    recs = records_from_identify(p, **CASE, parameters={"iy_kgm2": 9.3e-4})
+    assert [(r.source.test_number, r.coefficient) for r in recs] == [
+        ("#2", "Cmα"),
+        ("#2", "Cmq+Cmα̇"),
+        ("#1", "Cmα"),
+        ("pooled", "Cmα"),
+        ("pooled", "Cmq+Cmα̇"),
+    ]
+    cma, cmq = recs[0], recs[1]
+    assert (cma.value, cma.uncertainty, cma.uncertainty_kind, cma.ci95_low, cma.ci95_high) == (
+        -4.550,
+        0.003,
+        "sigma",
+        -4.556,
+        -4.544,
+    )
+    assert (cmq.normalisation, cmq.unit, cmq.moment_ref, cmq.grade) == (
+        "qd/V",
+        "1/rad",
+        "cg",
+        "computed",
+    )
+    assert cma.ref_area_m2 == pytest.approx(math.pi * 0.04**2 / 4)
+    assert cma.source.kind == "wind_tunnel" and cma.source.program == "aerodb.identify"
+    params = cma.provenance.params
+    assert params["frequency_hz"] == {"value": 29.86, "sigma": 0.01, "ci95": [29.84, 29.88]}
+    assert params["B_rad_per_s"]["value"] == 187.62 and params["iy_kgm2"] == 9.3e-4
+    assert params["method"] == "damped sine, output error" and params["window_s"] == [0.02, 0.4]
+    assert cma.provenance.inputs[0].path == "miro/test2/attitude.csv"
+    assert recs[2].uncertainty == 0.004 and recs[2].ci95_low is None
+    assert len(records_from_identify(RESULT, **CASE, include_pooled=False)) == 3
+
+
+def test_ingest_twice_is_idempotent(db):
+    recs = records_from_identify(RESULT, **CASE)
+    assert ingest_records(db, recs, message="identify").n_added == 5
+    assert not ingest_records(db, records_from_identify(RESULT, **CASE), message="again").created
+    df = query(db, coefficient="cmq_plus_cmadot", test_number="pooled")
+    assert list(df["value"]) == [-37.2]
+
+
+@pytest.mark.parametrize(
+    ("result", "match"),
+    [
+        ({"tests": [{"cm_alpha": -4.5}]}, r"tests\[0\]: no name"),
+        (
+            {"tests": [{"name": "#1", "cm_alpha": {"value": float("nan")}}]},
+            "non-finite number; the fit did not give",
+        ),
+        (
+            {"tests": [{"name": "#1", "cm_alpha": {"value": -4.5, "ci95": [1]}}]},
+            r"cm_alpha must be a number or",
+        ),
+        ({"tests": [{"name": "#1", "frequency_hz": 29.6}]}, "no cm_alpha or cm_q in any test"),
+    ],
+)
+def test_errors(result, match):
+    with pytest.raises(IngestError, match=match):
+        records_from_identify(result, **CASE)
+
+
+def test_file_errors(tmp_path):
+    p = tmp_path / "x.json"
+    p.write_text('{"tests": [\n')
+    with pytest.raises(RecordFileError, match="x.json, line 2: invalid JSON"):
+        records_from_identify(p, **CASE)
+    p.write_text('{"format": "aerodb.records"}')
+    with pytest.raises(RecordFileError, match="not an identification result"):
+        records_from_identify(p, **CASE)

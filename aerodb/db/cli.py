@@ -533,11 +533,10 @@ def regress_cmd(ctx: click.Context, reference: str, as_of: str | None, as_json: 
         )
     else:
         _echo_table(rep.table)
-        n = len(rep.table)
+        counts = rep.table["status"].value_counts()
+        parts = [f"{int(counts.get(k, 0))} {k.lower()}" for k in ("pass", "FAIL", "missing", "skipped")]
         verdict = "PASSED" if rep.passed else "FAILED"
-        click.echo(
-            f"{verdict}: {n - rep.n_failed} of {n} comparisons within tolerance "
-            f"(as of {rep.commit.short})"
-        )
+        why = "" if rep.n_compared else " (nothing was compared)"
+        click.echo(f"{verdict}{why}: {', '.join(parts)} (as of {rep.commit.short})")
     if not rep.passed:
         ctx.exit(1)

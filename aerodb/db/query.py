@@ -390,6 +390,8 @@ def diff(
     for key in ia.index.intersection(ib.index):
         ra, rb = ia.loc[key], ib.loc[key]
         fields = [f for f in _FIELD_NAMES if not _same(ra[f], rb[f])]
+        if not fields:  # the same content stored again (e.g. reverted, then re-ingested)
+            continue
         row = _diff_row("changed", ra, rb, fields)
         if fields == ["value"] and abs(row["delta"]) <= atol + rtol * abs(ra["value_si"]):
             n_within += 1

@@ -184,6 +184,8 @@ _NORM_TO_BALLISTIC = {None: 1.0, "qd/V": 1.0, "qd/2V": 0.5}
 
 
 def _canonical(value: object, table: dict[str, tuple[str, ...]], what: str, field: str) -> str:
+    if value is None or (isinstance(value, str) and not value.strip()):
+        raise VocabularyError(f"{field}: missing; give a {what}: one of {', '.join(table)}")
     if not isinstance(value, str):
         raise VocabularyError(
             f"{field}: expected a {what} (one of {', '.join(table)}), got {value!r}"
@@ -214,6 +216,8 @@ def canonical_coefficient(name: object, field: str = "coefficient") -> Coefficie
     VocabularyError
         For a name outside the vocabulary; the message lists every accepted name.
     """
+    if name is None or (isinstance(name, str) and not name.strip()):
+        raise VocabularyError(f"{field}: missing; give a coefficient name such as Cmα or cm_alpha")
     if isinstance(name, str):
         hit = _COEF_LOOKUP.get(name) or _COEF_LOOKUP.get(name.strip())
         if hit is not None:

@@ -133,6 +133,12 @@ def test_diff_lists_added_removed_changed_with_deltas(db, filled, record):
     assert (back.n_added, back.n_removed, back.n_changed) == (0, 1, 1)
     assert back.table[back.table.change == "changed"].iloc[0].delta == pytest.approx(-0.5)
     assert diff(db, c2.id, "HEAD").identical
+    # the same content stored again (revert, then re-ingest) is not a change
+    db.revert("HEAD", "undo second")
+    ingest_records(
+        db, [record("CNα", 9.5, mach=2.0), record("CNα", 11.0, mach=4.0)], message="redo"
+    )
+    assert diff(db, c2.id, "HEAD").identical
 
 
 def test_diff_tolerance_and_filters(db, filled, record):

@@ -534,7 +534,8 @@ def regress_cmd(ctx: click.Context, reference: str, as_of: str | None, as_json: 
     else:
         _echo_table(rep.table)
         counts = rep.table["status"].value_counts()
-        parts = [f"{int(counts.get(k, 0))} {k.lower()}" for k in ("pass", "FAIL", "missing", "skipped")]
+        statuses = ("pass", "FAIL", "missing", "skipped")
+        parts = [f"{int(counts.get(k, 0))} {k.lower()}" for k in statuses]
         verdict = "PASSED" if rep.passed else "FAILED"
         why = "" if rep.n_compared else " (nothing was compared)"
         click.echo(f"{verdict}{why}: {', '.join(parts)} (as of {rep.commit.short})")

@@ -148,12 +148,25 @@ def _filters(
     mach_max: float | None = None,
     **exact: Any,
 ) -> tuple[list[str], list[Any]]:
+    """WHERE clauses and parameters of the query filters.
+
+    Configuration and source filters become ``IN (SELECT id ...)`` sub-queries on
+    their small tables, so the planner walks the index (coefficient,
+    configuration_id, added_seq) of the value versions instead of joining
+    every version of a coefficient first.
+    """
     where: list[str] = []
     params: list[Any] = []
+    sub: dict[str, tuple[list[str], list[Any]]] = {"g": ([], []), "s": ([], [])}
 
     def add_in(expr: str, values: list[Any]) -> None:
-        where.append(f"{expr} IN ({', '.join('?' * len(values))})")
-        params.extend(values)
+        clause = f"{expr.split('.')[1]} IN ({', '.join('?' * len(values))})"
+        if expr[0] in sub:
+            sub[expr[0]][0].append(clause)
+            sub[expr[0]][1].extend(values)
+        else:
+            where.append(f"{expr} IN ({', '.join('?' * len(values))})")
+            params.extend(values)
 
     coefs = _as_list(coefficient)
     if coefs:
@@ -171,6 +184,14 @@ def _filters(
         values = _as_list(value)
         if values:
             add_in(_EXACT[name], values)
+    for alias, table, column in (
+        ("g", "configurations", "configuration_id"),
+        ("s", "sources", "source_id"),
+    ):
+        clauses, values = sub[alias]
+        if clauses:
+            where.append(f"v.{column} IN (SELECT id FROM {table} WHERE {' AND '.join(clauses)})")
+            params.extend(values)
     if mach_min is not None:
         where.append("c.mach >= ?")
         params.append(float(mach_min))
@@ -184,30 +205,57 @@ def _valid(at: str = "?") -> str:
     return f"(v.added_seq <= {at} AND (v.removed_seq IS NULL OR v.removed_seq > {at}))"
 
 
-def _fetch(db: Database, where: Sequence[str], params: Sequence[Any]) -> pd.DataFrame:
-    names = [n for n, _ in _SELECT]
+_NAMES = [n for n, _ in _SELECT]
+_SORT_INDEX = [_NAMES.index(n) for n in _SORT]
+
+
+def _sort_key(row: Sequence[Any]) -> tuple[Any, ...]:
+    # missing first, then by value: the same order on every back end (no SQL collation)
+    return tuple((0, "") if row[i] is None else (1, row[i]) for i in _SORT_INDEX)
+
+
+def _fetch(
+    db: Database, where: Sequence[str], params: Sequence[Any], extra: Sequence[str] = ()
+) -> pd.DataFrame:
+    """Run the query and build the DataFrame column by column (text: object dtype, None)."""
     text = f"SELECT {', '.join(e for _, e in _SELECT)} {_FROM}"
     if where:
         text += " WHERE " + " AND ".join(where)
     rows = db.execute(text, params).fetchall()
-    df = pd.DataFrame.from_records(rows, columns=names)
-    for name in _NUMERIC_COLUMNS:
-        df[name] = df[name].astype("float64")
-    for name in _TEXT_COLUMNS:
-        col = df[name].astype(object)
-        df[name] = col.where(col.notna(), None)  # text columns: object dtype, missing is None
-    factor = np.ones(len(df))
-    for (unit, norm), idx in df.groupby(["unit", "normalisation"], dropna=False).groups.items():
-        factor[np.asarray(idx)] = voc.si_factor(unit, None if pd.isna(norm) else norm)
-    df["value_si"] = df["value"].to_numpy() * factor
-    df["inputs"] = _inputs(db, df["provenance_id"])
+    rows.sort(key=_sort_key)
+    cols = (
+        dict(zip(_NAMES, zip(*rows, strict=True), strict=True)) if rows else {n: () for n in _NAMES}
+    )
+    data: dict[str, pd.Series] = {}
+    for name in _NAMES:
+        dtype = (
+            float if name in _NUMERIC_COLUMNS or name in ("added_seq", "removed_seq") else object
+        )
+        data[name] = pd.Series(np.array(cols[name], dtype=dtype), dtype=dtype, copy=False)
+    factors: dict[tuple[str, str | None], float] = {}
+    factor = np.array(
+        [
+            factors.setdefault((u, n), voc.si_factor(u, n))
+            for u, n in zip(cols["unit"], cols["normalisation"], strict=True)
+        ],
+        dtype=float,
+    )
+    data["value_si"] = pd.Series(data["value"].to_numpy() * factor, copy=False)
+    data["inputs"] = pd.Series(_inputs(db, cols["provenance_id"]), dtype=object)
     commits = {c.seq: c for c in db.commits()}
-    df["commit"] = [commits[int(s)].id for s in df["added_seq"]]
-    df["committed_at"] = [commits[int(s)].committed_at for s in df["added_seq"]]
-    return df
+    data["commit"] = pd.Series([commits[int(q)].id for q in cols["added_seq"]], dtype=object)
+    data["committed_at"] = pd.Series(
+        [commits[int(q)].committed_at for q in cols["added_seq"]], dtype=object
+    )
+    if "removed_commit" in extra:
+        data["removed_commit"] = pd.Series(
+            [None if q is None else commits[int(q)].id for q in cols["removed_seq"]], dtype=object
+        )
+    internal = ("provenance_id", "added_seq", "removed_seq")  # for diff; _finish drops them
+    return pd.DataFrame({k: data[k] for k in (*QUERY_COLUMNS, *extra, *internal)}, copy=False)
 
 
-def _inputs(db: Database, pids: pd.Series) -> list[tuple[tuple[str, str], ...]]:
+def _inputs(db: Database, pids: Sequence[str | None]) -> list[tuple[tuple[str, str], ...]]:
     wanted = sorted({p for p in pids if isinstance(p, str)})
     found: dict[str, list[tuple[str, str]]] = {}
     for start in range(0, len(wanted), 500):
@@ -224,7 +272,6 @@ def _inputs(db: Database, pids: pd.Series) -> list[tuple[tuple[str, str], ...]]:
 
 
 def _finish(df: pd.DataFrame, extra: Sequence[str] = ()) -> pd.DataFrame:
-    df = df.sort_values(_SORT, na_position="first", kind="stable", ignore_index=True)
     return df[[*QUERY_COLUMNS, *extra]]
 
 
@@ -275,10 +322,7 @@ def history(db: Database | str, **filters: Any) -> pd.DataFrame:
     database, owned = _db(db)
     try:
         where, params = _filters(**filters)
-        df = _fetch(database, where, params)
-        commits = {c.seq: c.id for c in database.commits()}
-        df["removed_commit"] = [None if pd.isna(s) else commits[int(s)] for s in df["removed_seq"]]
-        return _finish(df, ["removed_commit"])
+        return _finish(_fetch(database, where, params, ["removed_commit"]), ["removed_commit"])
     finally:
         if owned:
             database.close()

@@ -70,22 +70,14 @@ _HEX = frozenset("0123456789abcdef")
 
 
 def digest(*parts: object) -> str:
-    """SHA-256 (first 128 bits, hex) of a typed canonical encoding of ``parts``.
+    """SHA-256 (first 128 bits, hex) of the canonical encoding of ``parts``.
 
-    ``None``, floats (by ``repr``, ``-0.0`` taken as ``0.0``), ints and strings
-    are encoded with a type tag so that ``"1.0"`` and ``1.0`` differ.
+    The encoding is the ``repr`` of the tuple of parts (``None``, Python floats,
+    ints and strings): exact for floats (the shortest form that round-trips),
+    quoted for strings, so ``"1.0"`` and ``1.0`` differ.  The record types hand
+    over finite Python floats with ``-0.0`` made ``0.0``.
     """
-    out = []
-    for p in parts:
-        if p is None:
-            out.append("n")
-        elif isinstance(p, float):
-            out.append("f" + repr(p + 0.0))
-        elif isinstance(p, int):
-            out.append("i" + str(p))
-        else:
-            out.append("s" + str(p))
-    return hashlib.sha256("\x1f".join(out).encode()).hexdigest()[:32]
+    return hashlib.sha256(repr(parts).encode()).hexdigest()[:32]
 
 
 def sha256_file(path: str | Path) -> str:
@@ -110,18 +102,18 @@ def _text(value: object, name: str, *, required: bool = False) -> str:
 def _number(value: object, name: str, *, positive: bool = False) -> float | None:
     if value is None:
         return None
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise IngestError(f"{name}: expected a number, got {value!r}")
-    x = float(value)
-    if not math.isfinite(x):
-        raise IngestError(f"{name}: {x} is not a finite number")
-    if positive and x <= 0.0:
-        raise IngestError(f"{name}: must be positive, got {x}")
-    return x + 0.0
+    if type(value) is not float:  # the common case is a float already: skip the checks
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise IngestError(f"{name}: expected a number, got {value!r}")
+        value = float(value)
+    if not math.isfinite(value):  # type: ignore[arg-type]
+        raise IngestError(f"{name}: {value} is not a finite number")
+    if positive and value <= 0.0:  # type: ignore[operator]
+        raise IngestError(f"{name}: must be positive, got {value}")
+    return 0.0 if value == 0.0 else value  # type: ignore[return-value]  # -0.0 -> 0.0
 
 
-def _set(obj: object, name: str, value: object) -> None:
-    object.__setattr__(obj, name, value)
+_set = object.__setattr__  # frozen dataclasses normalise their fields in __post_init__
 
 
 @dataclass(frozen=True)
@@ -513,19 +505,25 @@ class CoefficientRecord:
 
 
 # ------------------------------------------------------------------ identity
+CONFIGURATION_FIELDS = tuple(f.name for f in fields(Configuration))
+CONDITION_FIELDS = tuple(f.name for f in fields(Condition))
+SOURCE_FIELDS = tuple(f.name for f in fields(Source))
+"""Field names of the dimension dataclasses (also their stored column names)."""
+
+
 def configuration_id(c: Configuration) -> str:
     """Content id of a configuration."""
-    return digest("configuration", *(getattr(c, f.name) for f in fields(Configuration)))
+    return digest("configuration", *(getattr(c, f) for f in CONFIGURATION_FIELDS))
 
 
 def condition_id(c: Condition) -> str:
     """Content id of a condition."""
-    return digest("condition", *(getattr(c, f.name) for f in fields(Condition)))
+    return digest("condition", *(getattr(c, f) for f in CONDITION_FIELDS))
 
 
 def source_id(s: Source) -> str:
     """Content id of a source."""
-    return digest("source", *(getattr(s, f.name) for f in fields(Source)))
+    return digest("source", *(getattr(s, f) for f in SOURCE_FIELDS))
 
 
 def provenance_id(p: Provenance | None) -> str | None:
@@ -537,11 +535,6 @@ def provenance_id(p: Provenance | None) -> str | None:
         parts += [f.path, f.sha256]
     return digest(*parts)
 
-
-CONFIGURATION_FIELDS = tuple(f.name for f in fields(Configuration))
-CONDITION_FIELDS = tuple(f.name for f in fields(Condition))
-SOURCE_FIELDS = tuple(f.name for f in fields(Source))
-"""Field names of the dimension dataclasses (also their stored column names)."""
 
 MOMENT_REF_FIELDS = ("moment_ref", "moment_ref_x_m", "moment_ref_datum")
 KEY_COLUMNS = ("configuration_id", "condition_id", "source_id", "coefficient", *MOMENT_REF_FIELDS)

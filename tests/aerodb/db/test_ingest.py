@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from dataclasses import replace
+
 import pytest
 
 from aerodb.db import Configuration, Source, ingest_records, retract_records
@@ -107,9 +109,12 @@ def test_names_containing_sql_are_stored_literally(db, record):
 
 def test_progress_reports_the_values_written(db, record):
     calls = []
-    recs = [record("CNα", 7.0, mach=1.0 + i / 1000) for i in range(12000)]
+    recs = [record("CNα", 7.0, mach=1.0 + i / 1000) for i in range(5001)]
     ingest_records(
         db, recs, message="many", progress=lambda done, total: calls.append((done, total))
     )
-    assert calls[-1] == (12000, 12000)
-    assert [d for d, _ in calls] == sorted(d for d, _ in calls) and len(calls) >= 3
+    assert calls == [(5000, 5001), (5001, 5001)]  # value versions are written 5000 at a time
+    calls.clear()
+    ingest_records(db, [replace(r, value=7.5) for r in recs[:600]],
+                   message="change 600", progress=lambda d, t: calls.append((d, t)))  # fmt: skip
+    assert calls == [(600, 1200), (1100, 1200), (1200, 1200)]  # 600 added, then 600 closed

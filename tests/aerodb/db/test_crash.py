@@ -1,0 +1,159 @@
+"""Crash safety and concurrent writers, with real processes, on both back ends.
+
+* A writer killed with SIGKILL at random points of an ingest leaves the database
+  at the previous commit (or, if the kill came after COMMIT, at the complete new
+  one), with the integrity check passing; nothing committed before is lost.
+* Two writers at once either both commit, one after the other, or the one that
+  waited longer than its timeout gets ConcurrentWriteError; either way the
+  history stays one chain and every reported commit holds all its values.
+"""
+
+from __future__ import annotations
+
+import os
+import random
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+
+from aerodb.db.ingest import ingest_records
+from aerodb.db.query import query
+from aerodb.db.store import open_db
+
+from .crash_writer import records
+
+REPO = Path(__file__).resolve().parents[3]
+pytestmark = pytest.mark.slow
+
+
+def _spawn(
+    url: str, *, n: int, tag: str, version: int = 1, sleep: float = 0.0, timeout: float = 30.0
+):
+    env = {**os.environ, "PYTHONPATH": str(REPO)}
+    args = {"url": url, "n": n, "tag": tag, "version": version, "sleep": sleep, "timeout": timeout}
+    cmd = [sys.executable, "-m", "tests.aerodb.db.crash_writer"]
+    for k, v in args.items():
+        cmd += [f"--{k}", str(v)]
+    return subprocess.Popen(
+        cmd, cwd=REPO, env=env, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True
+    )
+
+
+def _state(url: str, tag: str, *, deep: bool = False) -> tuple[int, dict[float, float]]:
+    with open_db(url) as db:
+        db.verify(deep=deep)
+        head = db.head()
+        df = query(db, configuration="crash-test", variant=tag)
+        return head.seq, dict(zip(df["mach"], df["value"], strict=True))
+
+
+def _expected(n: int, tag: str, version: int) -> dict[float, float]:
+    return {r.condition.mach: r.value for r in records(n, tag, version)}
+
+
+def test_sigkill_mid_ingest_leaves_the_previous_commit(db_url):
+    n, tag = 3000, "kill"
+    rng = random.Random(20260509)
+    with open_db(db_url, create=True) as db:
+        ingest_records(db, records(n, tag, 0), message="version 0")
+    seq, values = _state(db_url, tag)
+    expected = _expected(n, tag, 0)
+    assert (seq, values) == (1, expected)
+    mid_kills = 0
+    for attempt in range(1, 7):
+        proc = _spawn(db_url, n=n, tag=tag, version=attempt, sleep=0.01)
+        assert proc.stdout.readline().strip() == "ready"
+        # kill while the values are being written (after a random number of progress
+        # reports), or, once in a while, before the write lock is even taken
+        stop_after = rng.randint(0, 6)  # 7 reports: 1 insert chunk, 6 batches of closes
+        seen = 0
+        while seen < stop_after:
+            line = proc.stdout.readline()
+            if not line.startswith("progress"):
+                break
+            seen += 1
+        time.sleep(rng.uniform(0.0, 0.008))
+        proc.send_signal(signal.SIGKILL)
+        proc.wait(timeout=30)
+        proc.stdout.close()
+        proc.stderr.close()
+        new_seq, values = _state(db_url, tag)
+        if new_seq == seq:
+            assert values == expected, f"attempt {attempt}: partial ingest visible"
+            mid_kills += 1
+        else:  # the kill came after COMMIT: the whole new version is there
+            assert new_seq == seq + 1
+            expected, seq = _expected(n, tag, attempt), new_seq
+            assert values == expected
+    assert mid_kills >= 4  # the test really killed writers in the middle
+    _state(db_url, tag, deep=True)  # every digest recomputed from the stored content
+    with open_db(db_url) as db:  # every earlier commit is still readable in full
+        for c in db.commits():
+            v = int(c.message.split(" v")[-1]) if " v" in c.message else 0
+            df = query(db, configuration="crash-test", as_of=c.id)
+            assert dict(zip(df["mach"], df["value"], strict=True)) == _expected(n, tag, v)
+
+
+def _run_pair(
+    url: str, *, first_sleep: float, second_timeout: float, staggered: bool, version: int = 1
+):
+    a = _spawn(url, n=3000, tag="A", version=version, sleep=first_sleep)
+    assert a.stdout.readline().strip() == "ready"
+    if staggered:
+        assert a.stdout.readline().startswith("progress")  # A now holds the write lock
+    b = _spawn(url, n=2000, tag="B", version=version, timeout=second_timeout)
+    outs = []
+    for p in (a, b):
+        out, err = p.communicate(timeout=60)
+        outs.append((p.returncode, out, err))
+    return outs
+
+
+def _check_reported_commits(
+    url: str, outs, version: int = 1, before: dict | None = None
+) -> list[str]:
+    committed = [o.split("committed ")[1].split()[0] for code, o, _ in outs if code == 0]
+    with open_db(url) as db:
+        db.verify()
+        ids = [c.id for c in db.commits()]
+        for cid in committed:
+            assert cid in ids  # nothing that was reported committed is lost
+        chain = db.commits()
+        assert all(c.parent_id == (chain[i - 1].id if i else None) for i, c in enumerate(chain))
+    for tag, n, (code, _, _) in (("A", 3000, outs[0]), ("B", 2000, outs[1])):
+        _, values = _state(url, tag)
+        assert values == (_expected(n, tag, version) if code == 0 else (before or {}).get(tag, {}))
+    return committed
+
+
+def test_second_writer_waits_then_commits(db):
+    outs = _run_pair(db.url, first_sleep=0.5, second_timeout=30.0, staggered=True)
+    assert [code for code, _, _ in outs] == [0, 0], outs
+    committed = _check_reported_commits(db.url, outs)
+    with open_db(db.url) as fresh:
+        assert [c.id for c in fresh.commits()] == committed  # A first, B on top of it
+
+
+def test_second_writer_times_out_with_a_clear_error(db):
+    outs = _run_pair(db.url, first_sleep=1.0, second_timeout=0.2, staggered=True)
+    (code_a, _, _), (code_b, out_b, _) = outs
+    assert code_a == 0 and code_b == 3, outs
+    assert "busy another writer holds the database" in out_b and "retry the write" in out_b
+    assert len(_check_reported_commits(db.url, outs)) == 1
+
+
+def test_simultaneous_writers_never_lose_a_commit(db):
+    before: dict = {}
+    for version in (1, 2):
+        outs = _run_pair(
+            db.url, first_sleep=0.0, second_timeout=10.0, staggered=False, version=version
+        )
+        assert all(code in (0, 3) for code, _, _ in outs) and any(
+            code == 0 for code, _, _ in outs
+        ), outs
+        _check_reported_commits(db.url, outs, version, before)
+        before = {tag: _state(db.url, tag)[1] for tag in ("A", "B")}

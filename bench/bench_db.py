@@ -127,9 +127,9 @@ def bench_ingest(backends: dict[str, Callable[[], str]], tmp: Path, repeat: int)
     t_peer = median_time(peer, repeat)
     print(f"  pandas DataFrame.to_sql (SQLite, no versions): {t_peer:8.2f} s")
     for name, new_url in backends.items():
-        urls = []
+        urls: list[str] = []
 
-        def ours() -> None:
+        def ours(new_url: Callable[[], str] = new_url, urls: list[str] = urls) -> None:
             url = new_url()
             urls.append(url)
             with open_db(url, create=True) as db:
@@ -173,7 +173,8 @@ def bench_query(name: str, url: str, repeat: int) -> None:
         got = q()
         t_wide = median_time(lambda: query(db, coefficient="Cm", as_of=old.id), max(3, repeat // 2))
         rows = db.execute(
-            "SELECT v.coefficient, g.model, c.mach, c.alpha_rad, v.value, v.added_seq, v.removed_seq "
+            "SELECT v.coefficient, g.model, c.mach, c.alpha_rad, v.value, v.added_seq, "
+            "v.removed_seq "
             "FROM coefficient_values v JOIN configurations g ON g.id = v.configuration_id "
             "JOIN conditions c ON c.id = v.condition_id"
         ).fetchall()
@@ -193,8 +194,11 @@ def bench_query(name: str, url: str, repeat: int) -> None:
     ref = peer().sort_values(["mach", "alpha_rad"], ignore_index=True)
     mine = got[["mach", "alpha_rad", "value"]].sort_values(["mach", "alpha_rad"], ignore_index=True)
     pd.testing.assert_frame_equal(mine, ref)  # the same 1,000 values
-    print(f"  aerodb query, {name:10s}: {t_ours * 1e3:8.1f} ms for {len(got)} rows "
-          f"(goal < 50 ms: {'met' if t_ours < 0.05 else 'NOT met'}); {t_ours / t_peer:5.2f} x the peer")  # fmt: skip
+    goal = "met" if t_ours < 0.05 else "NOT met"
+    print(
+        f"  aerodb query, {name:10s}: {t_ours * 1e3:8.1f} ms for {len(got)} rows "
+        f"(goal < 50 ms: {goal}); {t_ours / t_peer:5.2f} x the peer"
+    )
     print(f"  pandas filter in memory:    {t_peer * 1e3:8.1f} ms (same rows)")
     print(
         f"  aerodb query, {name:10s}, all 50 configurations: {t_wide * 1e3:8.1f} ms for 50,000 rows"

@@ -27,13 +27,13 @@ from typing import Any
 
 from ..errors import IngestError
 from .records import (
+    KEY_COLUMNS,
     PAYLOAD_COLUMNS,
     CoefficientRecord,
     condition_id,
     configuration_id,
+    digest,
     provenance_id,
-    record_key,
-    record_payload,
     source_id,
 )
 from .store import DIMENSION_COLUMNS, Commit, Database, open_db
@@ -120,7 +120,6 @@ def stage(records: Iterable[CoefficientRecord]) -> _Staged:
     dims: dict[str, dict[Any, tuple[Any, ...]]] = {t: {} for t in DIMENSION_COLUMNS}
     rows: dict[str, dict[str, Any]] = {}
     origins: dict[str, str] = {}
-    first: dict[str, CoefficientRecord] = {}
     conflicts: list[str] = []
     for i, rec in enumerate(records):
         if not isinstance(rec, CoefficientRecord):
@@ -140,27 +139,26 @@ def stage(records: Iterable[CoefficientRecord]) -> _Staged:
                 dims["provenance"][pid] = (pid, prov.software, prov.parameters)
                 for pos, f in enumerate(prov.inputs):
                     dims["provenance_inputs"][(pid, pos)] = (pid, pos, f.path, f.sha256)
-        row: dict[str, Any] = {
-            "configuration_id": cfg_ids[cfg],
-            "condition_id": cond_ids[cond],
-            "source_id": src_ids[src],
-            "coefficient": rec.coefficient,
-            "moment_ref": rec.moment_ref,
-            "moment_ref_x_m": rec.moment_ref_x_m,
-            "moment_ref_datum": rec.moment_ref_datum,
-            "provenance_id": prov_ids[prov],
-        }
-        for c in PAYLOAD_COLUMNS[:-1]:
-            row[c] = getattr(rec, c)
-        key = record_key(row)
-        row["key_digest"] = key
-        row["payload_digest"] = record_payload(row)
+        key_values = (
+            cfg_ids[cfg],
+            cond_ids[cond],
+            src_ids[src],
+            rec.coefficient,
+            rec.moment_ref,
+            rec.moment_ref_x_m,
+            rec.moment_ref_datum,
+        )  # KEY_COLUMNS
+        payload_values = (*(getattr(rec, c) for c in PAYLOAD_COLUMNS[:-1]), prov_ids[prov])
+        row = dict(zip(KEY_COLUMNS, key_values, strict=True))
+        row.update(zip(PAYLOAD_COLUMNS, payload_values, strict=True))
+        # the digests of record_key/record_payload, taken straight from the tuples
+        key = row["key_digest"] = digest("key", *key_values)
+        row["payload_digest"] = digest("payload", *payload_values)
         where = rec.origin or f"record {i}"
         old = rows.get(key)
         if old is None:
             rows[key] = row
             origins[key] = where
-            first[key] = rec
         elif old["payload_digest"] != row["payload_digest"]:
             differ = [c for c in PAYLOAD_COLUMNS if old[c] != row[c]]
             conflicts.append(

@@ -144,7 +144,6 @@ _CORE = [
         removed_seq {BIGINT} REFERENCES commits (seq),
         CHECK (removed_seq IS NULL OR removed_seq > added_seq))""",
     "CREATE INDEX values_current ON coefficient_values (key_digest) WHERE removed_seq IS NULL",
-    "CREATE INDEX values_key ON coefficient_values (key_digest, added_seq)",
     "CREATE INDEX values_coef ON coefficient_values (coefficient, configuration_id, added_seq)",
     "CREATE INDEX values_added ON coefficient_values (added_seq)",
     "CREATE INDEX values_removed ON coefficient_values (removed_seq) WHERE removed_seq IS NOT NULL",

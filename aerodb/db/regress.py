@@ -303,8 +303,12 @@ def regress(
     database = db if isinstance(db, Database) else open_db(str(db))
     try:
         commit = database.resolve("HEAD" if as_of is None else as_of)
-        coefs = sorted({r.coefficient for r in ref.records})
-        df = query(database, coefficient=coefs, as_of=commit)
+        # fetch only what can match: the reference's coefficients (and models), the global select
+        narrow: dict[str, Any] = {"coefficient": sorted({r.coefficient for r in ref.records})}
+        if "model" in match:
+            narrow["configuration"] = sorted({r.configuration.model for r in ref.records})
+        narrow.update(select)
+        df = query(database, as_of=commit, **narrow)
     finally:
         if database is not db:
             database.close()

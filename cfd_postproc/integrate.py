@@ -1,0 +1,330 @@
+"""Pressure (and wall-shear) forces and moments on a wall surface.
+
+For every face f with area vector S_f (out of the fluid into the body, see
+:mod:`cfd_postproc.surface`) the pressure force is
+
+    f_f = (p_f − p_ref) · S_f          F = Σ_f f_f
+    M   = Σ_f (c_f − x_ref) × f_f       (moment about x_ref)
+
+which is what OpenFOAM's ``forces`` function object computes from the same
+face values (``forces.C``: ``fP = rhoRef Sf (p − pRef)``, ``Md = Cf − CofR``).
+
+Point-located pressure is integrated exactly for pressure varying linearly
+over each triangle (polygons are fanned into triangles from their first
+vertex): with vertex values p_i and positions r_i = x_i − x_ref,
+
+    ∫ p n dA       = S_t · (p_0 + p_1 + p_2)/3
+    ∫ p r × n dA   = (1/12) [Σ p_i r_i + (Σ p_i)(Σ r_i)] × S_t
+
+(the exact integral of a product of two linear functions over a triangle).
+
+Wall shear stress, where exported, is integrated per face as τ_f |S_f|
+(the stress the fluid exerts on the wall).
+
+The totals are reported per patch and summed; the surface's face
+orientation is checked first (:mod:`cfd_postproc.orientation`).
+"""
+
+from __future__ import annotations
+
+import warnings
+from collections.abc import Iterable, Mapping
+from dataclasses import dataclass, field
+from types import MappingProxyType
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from .errors import OpenSurfaceWarning, OrientationError, ReferenceValueError
+from .orientation import OrientationReport, check_orientation, fix_orientation
+from .surface import Surface
+
+__all__ = ["IntegrationResult", "Loads", "integrate_pressure", "triangulate"]
+
+
+def _vec3(value: ArrayLike, name: str) -> NDArray:
+    arr = np.asarray(value, dtype=np.float64).reshape(-1)
+    if arr.shape != (3,) or not np.isfinite(arr).all():
+        msg = f"{name} must be three finite numbers, got {value!r}"
+        raise ReferenceValueError(msg)
+    return arr
+
+
+@dataclass(frozen=True, eq=False)
+class Loads:
+    """Force and moment on (part of) a surface.
+
+    Attributes
+    ----------
+    force : (3,) ndarray of float
+        Force on the body [N], in the surface's axes.
+    moment : (3,) ndarray of float
+        Moment about ``ref_point`` [N m].
+    ref_point : (3,) ndarray of float
+        Moment reference point [m].
+    area : float
+        Wetted area Σ|S_f| [m²].
+    n_faces : int
+        Number of faces integrated.
+    """
+
+    force: NDArray
+    moment: NDArray
+    ref_point: NDArray
+    area: float
+    n_faces: int
+
+    def about(self, point: ArrayLike) -> Loads:
+        """The same loads with the moment transferred to ``point``.
+
+        M_B = M_A + (x_A − x_B) × F.
+        """
+        new = _vec3(point, "point")
+        moment = self.moment + np.cross(self.ref_point - new, self.force)
+        return Loads(self.force, moment, new, self.area, self.n_faces)
+
+    def __add__(self, other: Loads) -> Loads:
+        other = other.about(self.ref_point)
+        return Loads(
+            self.force + other.force,
+            self.moment + other.moment,
+            self.ref_point,
+            self.area + other.area,
+            self.n_faces + other.n_faces,
+        )
+
+    def to_dict(self) -> dict:
+        """JSON-ready form: ``force`` [N], ``moment`` [N m], ``ref_point`` [m], ``area`` [m²]."""
+        return {
+            "force": self.force.tolist(),
+            "moment": self.moment.tolist(),
+            "ref_point": self.ref_point.tolist(),
+            "area": self.area,
+            "n_faces": self.n_faces,
+        }
+
+
+@dataclass(frozen=True, eq=False)
+class IntegrationResult:
+    """Integrated pressure (and optionally viscous) loads, total and per patch.
+
+    Attributes
+    ----------
+    total : Loads
+        Pressure loads on all integrated faces.
+    patches : Mapping[str, Loads]
+        Pressure loads per patch.
+    p_ref : float
+        Reference pressure subtracted [Pa] (absolute).
+    viscous_total : Loads or None
+        Wall-shear loads when requested and exported.
+    viscous_patches : Mapping[str, Loads]
+        Wall-shear loads per patch (empty if not requested).
+    orientation : OrientationReport or None
+        The orientation check made before integrating.
+    pressure_location : str
+        ``"cell"`` or ``"point"``.
+    """
+
+    total: Loads
+    patches: Mapping[str, Loads]
+    p_ref: float
+    viscous_total: Loads | None = None
+    viscous_patches: Mapping[str, Loads] = field(default_factory=lambda: MappingProxyType({}))
+    orientation: OrientationReport | None = None
+    pressure_location: str = "cell"
+
+    def to_dict(self) -> dict:
+        """JSON-ready form (the ``cfd-postproc integrate --json`` object)."""
+        out = {
+            "force": self.total.force.tolist(),
+            "moment": self.total.moment.tolist(),
+            "ref_point": self.total.ref_point.tolist(),
+            "area": self.total.area,
+            "p_ref": self.p_ref,
+            "pressure_location": self.pressure_location,
+            "patches": {k: v.to_dict() for k, v in self.patches.items()},
+        }
+        if self.viscous_total is not None:
+            out["viscous"] = {
+                "force": self.viscous_total.force.tolist(),
+                "moment": self.viscous_total.moment.tolist(),
+                "patches": {k: v.to_dict() for k, v in self.viscous_patches.items()},
+            }
+        if self.orientation is not None:
+            out["orientation"] = self.orientation.to_dict()
+        return out
+
+
+def triangulate(offsets: NDArray, connectivity: NDArray) -> tuple[NDArray, NDArray]:
+    """Fan-triangulate polygons from their first vertex.
+
+    Parameters
+    ----------
+    offsets : (F + 1,) ndarray of int
+        Polygon offsets.
+    connectivity : (K,) ndarray of int
+        Polygon point indices.
+
+    Returns
+    -------
+    triangles : (T, 3) ndarray of int
+        Point indices of the triangles, orientation preserved.
+    face_of : (T,) ndarray of int
+        The polygon each triangle comes from.
+    """
+    sizes = np.diff(offsets)
+    n_tri = sizes - 2
+    face_of = np.repeat(np.arange(len(sizes)), n_tri)
+    # index of the triangle within its polygon: 0 .. k-3
+    first = np.concatenate([[0], np.cumsum(n_tri)[:-1]])
+    local = np.arange(int(n_tri.sum())) - np.repeat(first, n_tri)
+    base = offsets[:-1][face_of]
+    tris = np.stack(
+        [connectivity[base], connectivity[base + local + 1], connectivity[base + local + 2]],
+        axis=1,
+    )
+    return tris, face_of
+
+
+def _sum_by(ids: NDArray, values: NDArray, n: int) -> NDArray:
+    """Column-wise sums of ``values`` (m, 3) grouped by ``ids``, shape (n, 3)."""
+    return np.stack([np.bincount(ids, weights=values[:, k], minlength=n) for k in range(3)], 1)
+
+
+def _cell_loads(surface: Surface, p_ref: float, ref: NDArray) -> tuple[NDArray, NDArray]:
+    dp = surface.absolute_pressure() - p_ref
+    f = surface.face_areas * dp[:, None]
+    m = np.cross(surface.face_centres - ref, f)
+    return f, m
+
+
+def _point_loads(surface: Surface, p_ref: float, ref: NDArray) -> tuple[NDArray, NDArray, NDArray]:
+    tris, face_of = triangulate(surface.offsets, surface.connectivity)
+    r = surface.points[tris] - ref  # (T, 3, 3), relative to the reference point
+    dp = (surface.absolute_pressure() - p_ref)[tris]  # (T, 3)
+    s = 0.5 * np.cross(r[:, 1] - r[:, 0], r[:, 2] - r[:, 0])
+    psum = dp.sum(axis=1)
+    f = s * (psum / 3.0)[:, None]
+    first = np.einsum("tk,tkj->tj", dp, r) + psum[:, None] * r.sum(axis=1)
+    m = np.cross(first / 12.0, s)
+    return f, m, face_of
+
+
+def integrate_pressure(
+    surface: Surface,
+    *,
+    p_ref: float = 0.0,
+    ref_point: ArrayLike = (0.0, 0.0, 0.0),
+    patches: Iterable[str] | None = None,
+    viscous: bool = False,
+    check: bool = True,
+    fix: bool = False,
+) -> IntegrationResult:
+    """Integrate the pressure force and moment on a surface, per patch and in total.
+
+    Parameters
+    ----------
+    surface : Surface
+        Wall surface with pressure (cell or point located).
+    p_ref : float
+        Reference pressure [Pa, absolute] subtracted from the pressure.  It
+        cancels on a closed body; on an open surface it matters (a warning is
+        issued).  OpenFOAM's ``forces`` default is ``pRef 0``.
+    ref_point : (3,) array_like of float
+        Moment reference point [m] (OpenFOAM's ``CofR``).
+    patches : iterable of str, optional
+        Patches to integrate (default all); unknown names raise
+        :class:`~cfd_postproc.errors.UnknownPatchError`.
+    viscous : bool
+        Also integrate the exported wall shear stress (error if absent).
+    check : bool
+        Check the face orientation first (:func:`check_orientation`).  An
+        inconsistently oriented surface, or a closed one with outward normals,
+        raises :class:`~cfd_postproc.errors.OrientationError` unless ``fix``.
+    fix : bool
+        Reverse the faces the check finds flipped, and report it.
+
+    Returns
+    -------
+    IntegrationResult
+        Forces [N] in the surface's axes and moments [N m] about ``ref_point``.
+    """
+    ref = _vec3(ref_point, "ref_point")
+    p_ref = float(p_ref)
+    if not np.isfinite(p_ref):
+        msg = f"p_ref must be finite, got {p_ref!r}"
+        raise ReferenceValueError(msg)
+    if patches is not None:
+        surface = surface.select_patches(list(patches))
+    report = None
+    if check:
+        report = check_orientation(surface)
+        if not report.ok:
+            where = surface.source.describe()
+            detail = "; ".join(report.messages) or "faces point out of the body"
+            if report.flipped_patches:
+                detail += f"; flipped patch(es): {', '.join(report.flipped_patches)}"
+            if not fix or not report.orientable:
+                msg = (
+                    f"{where}: face orientation problem: {detail} "
+                    f"({int(report.faces_to_flip.sum())} of {surface.n_faces} faces). "
+                    "Pass fix=True (--fix-orientation) to reverse them, or check the export."
+                )
+                raise OrientationError(msg)
+            surface = fix_orientation(surface, report)
+        if not report.closed:
+            warnings.warn(
+                f"{surface.source.describe()}: the integrated surface is open "
+                f"({report.n_boundary_edges} boundary edges); the pressure force "
+                f"depends on p_ref (here {p_ref:g} Pa)",
+                OpenSurfaceWarning,
+                stacklevel=2,
+            )
+
+    n_p = len(surface.patch_names)
+    mags = surface.face_area_magnitudes
+    area_per = np.bincount(surface.patch_ids, weights=mags, minlength=n_p)
+    count_per = np.bincount(surface.patch_ids, minlength=n_p)
+    if surface.pressure_location == "point":
+        f, m, face_of = _point_loads(surface, p_ref, ref)
+        ids = surface.patch_ids[face_of]
+    else:
+        f, m = _cell_loads(surface, p_ref, ref)
+        ids = surface.patch_ids
+    fp, mp = _sum_by(ids, f, n_p), _sum_by(ids, m, n_p)
+
+    def pack(fa: NDArray, ma: NDArray) -> tuple[Loads, Mapping[str, Loads]]:
+        per = {
+            name: Loads(fa[i], ma[i], ref, float(area_per[i]), int(count_per[i]))
+            for i, name in enumerate(surface.patch_names)
+        }
+        tot = Loads(fa.sum(0), ma.sum(0), ref, float(mags.sum()), surface.n_faces)
+        return tot, MappingProxyType(per)
+
+    total, per_patch = pack(fp, mp)
+    v_total, v_patches = None, MappingProxyType({})
+    if viscous:
+        if surface.wall_shear is None:
+            from .errors import MissingFieldError
+
+            msg = (
+                f"{surface.source.describe()}: no wall shear stress in the export; "
+                "export wallShearStress (OpenFOAM) or x/y/z-wall-shear (Fluent), "
+                "or integrate without viscous=True"
+            )
+            raise MissingFieldError(msg)
+        fv = surface.wall_shear * mags[:, None]
+        mv = np.cross(surface.face_centres - ref, fv)
+        v_total, v_patches = pack(
+            _sum_by(surface.patch_ids, fv, n_p), _sum_by(surface.patch_ids, mv, n_p)
+        )
+    return IntegrationResult(
+        total=total,
+        patches=per_patch,
+        p_ref=p_ref,
+        viscous_total=v_total,
+        viscous_patches=v_patches,
+        orientation=report,
+        pressure_location=surface.pressure_location,
+    )

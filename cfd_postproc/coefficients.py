@@ -145,7 +145,11 @@ class ReferenceValues:
 
     def to_dict(self) -> dict:
         """JSON-ready form."""
-        return {"length_m": self.length_m, "area_m2": self.area_m2, "point_m": self.point_m.tolist()}
+        return {
+            "length_m": self.length_m,
+            "area_m2": self.area_m2,
+            "point_m": self.point_m.tolist(),
+        }
 
 
 @dataclass(frozen=True)
@@ -208,7 +212,8 @@ class BodyCoefficients:
             "ref_point_m": list(self.point_m),
         }
         if self.alpha_rad is not None:
-            out.update({"alpha_deg": math.degrees(self.alpha_rad), "CD": self.cd, "CL": self.cl_lift})
+            out["alpha_deg"] = math.degrees(self.alpha_rad)
+            out["CD"], out["CL"] = self.cd, self.cl_lift
         return out
 
 

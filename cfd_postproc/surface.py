@@ -532,7 +532,9 @@ class Surface:
             return self.pressure
         sizes = np.diff(self.offsets)
         face_of = np.repeat(np.arange(self.n_faces), sizes)
-        sums = np.bincount(face_of, weights=self.pressure[self.connectivity], minlength=self.n_faces)
+        sums = np.bincount(
+            face_of, weights=self.pressure[self.connectivity], minlength=self.n_faces
+        )
         return sums / sizes
 
     def to_pyvista(self):

@@ -72,7 +72,7 @@ def test_wind_axes_from_body_axes():
 
 def test_rolled_axes_and_validation():
     axes = BodyAxes().rolled(math.pi / 2)
-    np.testing.assert_allclose(axes.up, [0, 1, 0], atol=1e-15)  # +z rolled about -x by 90° (right hand)
+    np.testing.assert_allclose(axes.up, [0, 1, 0], atol=1e-15)  # +z about -x by +90°
     with pytest.raises(ReferenceValueError, match="perpendicular"):
         BodyAxes(nose=[1, 0, 0], up=[1, 1, 0])
     with pytest.raises(ReferenceValueError, match="non-zero"):

@@ -187,28 +187,76 @@ def triangulate(offsets: NDArray, connectivity: NDArray) -> tuple[NDArray, NDArr
     return tris, face_of
 
 
-def _sum_by(ids: NDArray, values: NDArray, n: int) -> NDArray:
-    """Column-wise sums of ``values`` (m, 3) grouped by ``ids``, shape (n, 3)."""
-    return np.stack([np.bincount(ids, weights=values[:, k], minlength=n) for k in range(3)], 1)
+_CHUNK = 1 << 14  # faces per block: keeps the temporaries in cache (measured, bench/)
 
 
-def _cell_loads(surface: Surface, p_ref: float, ref: NDArray) -> tuple[NDArray, NDArray]:
+def _accumulate(ids: NDArray, n: int, out: NDArray, *columns: NDArray) -> None:
+    """Add the per-patch sums of each column to ``out[:, k]``."""
+    if n == 1:
+        for k, col in enumerate(columns):
+            out[0, k] += col.sum()
+    else:
+        for k, col in enumerate(columns):
+            out[:, k] += np.bincount(ids, weights=col, minlength=n)
+
+
+def _cell_loads(surface: Surface, p_ref: float, ref: NDArray, n_p: int) -> tuple[NDArray, NDArray]:
+    """Per-patch sums of (p − p_ref) S_f and (c_f − x_ref) × that, in cache-sized blocks."""
     dp = surface.absolute_pressure() - p_ref
-    f = surface.face_areas * dp[:, None]
-    m = np.cross(surface.face_centres - ref, f)
-    return f, m
+    force = np.zeros((n_p, 3))
+    moment = np.zeros((n_p, 3))
+    for s in range(0, surface.n_faces, _CHUNK):
+        blk = slice(s, s + _CHUNK)
+        a = surface.face_areas[blk]
+        c = surface.face_centres[blk] - ref
+        d = dp[blk]
+        fx, fy, fz = a[:, 0] * d, a[:, 1] * d, a[:, 2] * d
+        cx, cy, cz = c[:, 0], c[:, 1], c[:, 2]
+        ids = surface.patch_ids[blk]
+        _accumulate(ids, n_p, force, fx, fy, fz)
+        _accumulate(ids, n_p, moment, cy * fz - cz * fy, cz * fx - cx * fz, cx * fy - cy * fx)
+    return force, moment
 
 
-def _point_loads(surface: Surface, p_ref: float, ref: NDArray) -> tuple[NDArray, NDArray, NDArray]:
-    tris, face_of = triangulate(surface.offsets, surface.connectivity)
-    r = surface.points[tris] - ref  # (T, 3, 3), relative to the reference point
-    dp = (surface.absolute_pressure() - p_ref)[tris]  # (T, 3)
-    s = 0.5 * np.cross(r[:, 1] - r[:, 0], r[:, 2] - r[:, 0])
-    psum = dp.sum(axis=1)
-    f = s * (psum / 3.0)[:, None]
-    first = np.einsum("tk,tkj->tj", dp, r) + psum[:, None] * r.sum(axis=1)
-    m = np.cross(first / 12.0, s)
-    return f, m, face_of
+def _point_loads(surface: Surface, p_ref: float, ref: NDArray, n_p: int) -> tuple[NDArray, NDArray]:
+    """Per-patch exact integrals for point pressure linear over each triangle.
+
+    With e = 2 S_t (twice the triangle's area vector) and the vertex values
+    p_a, p_b, p_c: ∫ p n dA = e Σp / 6 and
+    ∫ r × p n dA = [Σ_k (p_k + Σp) r_k] × e / 24.
+    """
+    if (np.diff(surface.offsets) == 3).all():
+        tris = surface.connectivity.reshape(-1, 3)
+        face_of = None
+    else:
+        tris, face_of = triangulate(surface.offsets, surface.connectivity)
+    rel = surface.points - ref
+    px, py, pz = (np.ascontiguousarray(rel[:, k]) for k in range(3))
+    t_all = np.ascontiguousarray(tris.T)
+    dp = surface.absolute_pressure() - p_ref
+    ids_all = surface.patch_ids if face_of is None else surface.patch_ids[face_of]
+    force = np.zeros((n_p, 3))
+    moment = np.zeros((n_p, 3))
+    for s in range(0, t_all.shape[1], _CHUNK):
+        t0, t1, t2 = t_all[0, s : s + _CHUNK], t_all[1, s : s + _CHUNK], t_all[2, s : s + _CHUNK]
+        ax, ay, az = px[t0], py[t0], pz[t0]
+        bx, by, bz = px[t1], py[t1], pz[t1]
+        cx, cy, cz = px[t2], py[t2], pz[t2]
+        ux, uy, uz = bx - ax, by - ay, bz - az
+        vx, vy, vz = cx - ax, cy - ay, cz - az
+        ex, ey, ez = uy * vz - uz * vy, uz * vx - ux * vz, ux * vy - uy * vx
+        pa, pb, pc = dp[t0], dp[t1], dp[t2]
+        ps = pa + pb + pc
+        pa += ps
+        pb += ps
+        pc += ps
+        qx = ax * pa + bx * pb + cx * pc
+        qy = ay * pa + by * pb + cy * pc
+        qz = az * pa + bz * pb + cz * pc
+        ids = ids_all[s : s + _CHUNK]
+        _accumulate(ids, n_p, force, ex * ps, ey * ps, ez * ps)
+        _accumulate(ids, n_p, moment, qy * ez - qz * ey, qz * ex - qx * ez, qx * ey - qy * ex)
+    return force / 6.0, moment / 24.0
 
 
 def integrate_pressure(
@@ -287,12 +335,9 @@ def integrate_pressure(
     area_per = np.bincount(surface.patch_ids, weights=mags, minlength=n_p)
     count_per = np.bincount(surface.patch_ids, minlength=n_p)
     if surface.pressure_location == "point":
-        f, m, face_of = _point_loads(surface, p_ref, ref)
-        ids = surface.patch_ids[face_of]
+        fp, mp = _point_loads(surface, p_ref, ref, n_p)
     else:
-        f, m = _cell_loads(surface, p_ref, ref)
-        ids = surface.patch_ids
-    fp, mp = _sum_by(ids, f, n_p), _sum_by(ids, m, n_p)
+        fp, mp = _cell_loads(surface, p_ref, ref, n_p)
 
     def pack(fa: NDArray, ma: NDArray) -> tuple[Loads, Mapping[str, Loads]]:
         per = {
@@ -316,9 +361,10 @@ def integrate_pressure(
             raise MissingFieldError(msg)
         fv = surface.wall_shear * mags[:, None]
         mv = np.cross(surface.face_centres - ref, fv)
-        v_total, v_patches = pack(
-            _sum_by(surface.patch_ids, fv, n_p), _sum_by(surface.patch_ids, mv, n_p)
-        )
+        fvp, mvp = np.zeros((n_p, 3)), np.zeros((n_p, 3))
+        _accumulate(surface.patch_ids, n_p, fvp, *fv.T)
+        _accumulate(surface.patch_ids, n_p, mvp, *mv.T)
+        v_total, v_patches = pack(fvp, mvp)
     return IntegrationResult(
         total=total,
         patches=per_patch,

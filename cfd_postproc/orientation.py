@@ -103,12 +103,46 @@ def _signed_volume(surface: Surface) -> float:
     return float(-np.einsum("ij,ij->", surface.face_centres, surface.face_areas) / 3.0)
 
 
-def _merged_point_ids(points: NDArray) -> NDArray:
-    span = float(np.ptp(points, axis=0).max()) if len(points) else 0.0
+def _merge_coincident(points: NDArray, candidates: NDArray) -> NDArray:
+    """Point ids with coincident ``candidates`` merged (within 1e-9 of the extent).
+
+    Only the candidates (vertices of boundary edges) are compared: a closed
+    single-block surface costs nothing, and zones exported as separate blocks
+    only share points along their borders.
+    """
+    ids = np.arange(len(points))
+    if candidates.size < 2:
+        return ids
+    span = float(np.ptp(points, axis=0).max())
     tol = max(span, 1e-300) * 1e-9
-    keys = np.round(points / tol).astype(np.int64)
-    _, inverse = np.unique(keys, axis=0, return_inverse=True)
-    return inverse.reshape(-1)
+    keys = np.round(points[candidates] / tol).astype(np.int64)
+    order = np.lexsort(keys.T[::-1])
+    k = keys[order]
+    new_group = np.ones(len(k), dtype=bool)
+    new_group[1:] = (k[1:] != k[:-1]).any(axis=1)
+    group = np.cumsum(new_group) - 1
+    first = order[np.flatnonzero(new_group)]  # representative of each group
+    ids[candidates[order]] = candidates[first[group]]
+    return ids
+
+
+def _edges(conn: NDArray, offsets: NDArray, n_faces: int):
+    """Sorted undirected edge keys with their direction flag and face."""
+    sizes = np.diff(offsets)
+    face_of = np.repeat(np.arange(n_faces), sizes)
+    nxt = np.arange(conn.size) + 1
+    nxt[offsets[1:] - 1] = offsets[:-1]  # last vertex of a face wraps to its first
+    a, b = conn, conn[nxt]
+    keep = a != b  # degenerate (collapsed) edges carry no orientation
+    a, b, f = a[keep], b[keep], face_of[keep]
+    lo, hi = np.minimum(a, b), np.maximum(a, b)
+    key = lo.astype(np.int64) * (int(conn.max()) + 1) + hi
+    order = np.argsort(key)
+    key, forward, f = key[order], (a < b)[order], f[order]
+    lo_sorted = lo[order]
+    start = np.flatnonzero(np.concatenate([[True], key[1:] != key[:-1]]))
+    counts = np.diff(np.append(start, key.size))
+    return key, forward, f, start, counts, lo_sorted, hi[order]
 
 
 def check_orientation(surface: Surface) -> OrientationReport:
@@ -144,25 +178,12 @@ def check_orientation(surface: Surface) -> OrientationReport:
             _flipped_patches(surface, flip), tuple(msgs),
         )
 
-    pid = _merged_point_ids(surface.points)
-    conn = pid[surface.connectivity]
-    offsets = surface.offsets
-    sizes = np.diff(offsets)
-    face_of = np.repeat(np.arange(n_faces), sizes)
-    # successor of every vertex within its face
-    pos = np.arange(conn.size)
-    nxt = pos + 1
-    last = offsets[1:] - 1
-    nxt[last] = offsets[:-1]
-    a, b = conn, conn[nxt]
-    keep = a != b  # degenerate (collapsed) edges carry no orientation
-    a, b, f = a[keep], b[keep], face_of[keep]
-    lo, hi = np.minimum(a, b), np.maximum(a, b)
-    forward = a < b
-    key = lo.astype(np.int64) * (int(conn.max()) + 1) + hi
-    order = np.argsort(key, kind="stable")
-    key, forward, f = key[order], forward[order], f[order]
-    uniq, start, counts = np.unique(key, return_index=True, return_counts=True)
+    conn, offsets = surface.connectivity, surface.offsets
+    key, forward, f, start, counts, lo, hi = _edges(conn, offsets, n_faces)
+    if (counts == 1).any():  # maybe separate blocks: merge coincident border points, redo
+        border = np.unique(np.concatenate([lo[start[counts == 1]], hi[start[counts == 1]]]))
+        conn = _merge_coincident(surface.points, border)[conn]
+        key, forward, f, start, counts, lo, hi = _edges(conn, offsets, n_faces)
     n_boundary = int((counts == 1).sum())
     n_nonmanifold = int((counts > 2).sum())
     two = start[counts == 2]

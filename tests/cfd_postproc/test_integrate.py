@@ -231,3 +231,37 @@ def test_pyvista_round_trip_keeps_geometry():
     mesh = s.to_pyvista()
     assert isinstance(mesh, pv.PolyData) and mesh.n_cells == s.n_faces
     np.testing.assert_allclose(mesh.area, s.area, rtol=1e-12)
+
+
+def _explode_patches(s: Surface) -> Surface:
+    """The same surface with every patch carrying its own copy of its points (as Fluent zones)."""
+    pts, faces, pids = [], [], []
+    base = 0
+    sizes = np.diff(s.offsets)
+    for pid in range(len(s.patch_names)):
+        sel = np.flatnonzero(s.patch_ids == pid)
+        used = np.unique(np.concatenate([s.connectivity[s.offsets[f]:s.offsets[f] + sizes[f]]
+                                         for f in sel]))
+        remap = {int(v): base + i for i, v in enumerate(used)}
+        pts.append(s.points[used])
+        for f in sel:
+            faces.append([remap[int(v)] for v in s.connectivity[s.offsets[f]:s.offsets[f + 1]]])
+            pids.append(pid)
+        base += len(used)
+    # faces were appended patch by patch, so their cell pressures go in the same order
+    p = np.concatenate([s.pressure[s.patch_ids == k] for k in range(len(s.patch_names))])
+    return Surface.from_polygons(np.vstack(pts), faces, p, patch_ids=pids,
+                                 patch_names=s.patch_names)
+
+
+def test_patches_with_their_own_points_are_merged_for_the_checks():
+    x, r = cylinder_meridian(0.02, 0.1, 6)
+    s = revolved_surface(x, r, 12, pressure=_linear, patch_of_segment=[0] + [1] * 6 + [2],
+                         patch_names=("front", "side", "back"))
+    e = _explode_patches(s)
+    assert e.n_points > s.n_points
+    rep = integrate_pressure(e, ref_point=REF)
+    assert rep.orientation.closed and rep.orientation.n_boundary_edges == 0
+    np.testing.assert_allclose(rep.total.force, integrate_pressure(s).total.force, rtol=1e-12)
+    with pytest.raises(OrientationError, match="side"):
+        integrate_pressure(e.flipped(e.patch_mask("side")))

@@ -1,0 +1,319 @@
+"""The ``cfd-postproc`` command line (a contract other tools call: keep it stable).
+
+::
+
+    cfd-postproc integrate PATH [--format ...] [--time latest|T] [--patches a,b,c] [--p-ref PA]
+        [--ref-point X,Y,Z] [--mach M --p-inf PA --t-inf K | --q-inf PA] [--ref-area M2]
+        [--ref-length M] [--alpha-deg A] [--json]
+    cfd-postproc profiles PATH ... [--roll-deg R] [--out CSV]
+    cfd-postproc sweep CASE.toml [--json]
+
+Errors go to stderr; exit code 1 for bad data, 2 for bad usage.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+import warnings
+from collections.abc import Callable
+from functools import wraps
+from pathlib import Path
+from typing import Any
+
+import click
+import numpy as np
+
+from .errors import CfdPostprocError
+
+__all__ = ["cli", "main"]
+
+FORMATS = ["auto", "openfoam", "openfoam-surface", "openfoam-raw", "fluent-cff", "fluent-ascii",
+           "cgns", "ensight", "vtk"]
+
+
+def _handle_errors(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn library errors into a message on stderr and exit code 1."""
+
+    @wraps(func)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        with warnings.catch_warnings(record=True) as caught:
+            warnings.simplefilter("always")
+            try:
+                return func(*args, **kwargs)
+            except CfdPostprocError as exc:
+                click.echo(f"error: {exc}", err=True)
+                sys.exit(1)
+            finally:
+                for w in caught:
+                    click.echo(f"warning: {w.message}", err=True)
+
+    return wrapper
+
+
+def _vector(text: str | None, name: str) -> np.ndarray | None:
+    if text is None:
+        return None
+    try:
+        parts = [float(v) for v in text.split(",")]
+    except ValueError:
+        parts = []
+    if len(parts) != 3 or not all(math.isfinite(v) for v in parts):
+        msg = f"{name} needs three comma-separated numbers, e.g. 0.1,0,0; got {text!r}"
+        raise click.BadParameter(msg)
+    return np.asarray(parts)
+
+
+def _time(text: str) -> str | float:
+    if text == "latest":
+        return text
+    try:
+        return float(text)
+    except ValueError:
+        msg = f"--time must be 'latest' or a number, got {text!r}"
+        raise click.BadParameter(msg) from None
+
+
+def _q_inf(mach, p_inf, t_inf, q_inf) -> float | None:
+    from .flow import FreeStream
+
+    given = [v is not None for v in (mach, p_inf, t_inf)]
+    if q_inf is not None and any(given):
+        raise click.UsageError("give either --q-inf or --mach/--p-inf/--t-inf, not both")
+    if any(given) and not all(given):
+        raise click.UsageError("--mach, --p-inf and --t-inf go together")
+    if all(given):
+        return FreeStream.from_static(mach, p_inf, t_inf).q
+    return q_inf
+
+
+def _axes_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    func = click.option("--up-axis", default="0,0,1", show_default=True,
+                        help="Normal-force direction at positive α.")(func)
+    func = click.option("--nose-axis", default="-1,0,0", show_default=True,
+                        help="Unit vector from the base to the nose.")(func)
+    return func
+
+
+@click.group(context_settings={"help_option_names": ["-h", "--help"]})
+@click.version_option(package_name="aerodb", message="%(prog)s %(version)s")
+def cli() -> None:
+    """cfd-postproc: wall-pressure exports of Fluent and OpenFOAM to force and moment coefficients.
+
+    Conventions: SI units; face area vectors out of the fluid into the body;
+    CX positive rearward, CN positive towards positive α, Cm positive nose up
+    about the reference point; slopes per radian (see the README).
+    """
+
+
+@cli.command()
+@click.argument("path", type=click.Path(exists=True, path_type=Path))
+@click.option("--format", "fmt", type=click.Choice(FORMATS), default="auto", show_default=True,
+              help="Reader; auto detects it from the name and content.")
+@click.option("--time", "time_", default="latest", show_default=True,
+              help="Solution time of an OpenFOAM case: latest or a number.")
+@click.option("--patches", default=None, help="Comma-separated patches (zones) to integrate.")
+@click.option("--p-ref", type=float, default=0.0, show_default=True,
+              help="Reference pressure subtracted [Pa, absolute]; matters on open surfaces.")
+@click.option("--ref-point", default="0,0,0", show_default=True,
+              help="Moment reference point X,Y,Z [m].")
+@click.option("--mach", type=float, help="Free-stream Mach number (with --p-inf, --t-inf).")
+@click.option("--p-inf", type=float, help="Free-stream static pressure [Pa].")
+@click.option("--t-inf", type=float, help="Free-stream static temperature [K].")
+@click.option("--q-inf", type=float, help="Free-stream dynamic pressure [Pa], instead.")
+@click.option("--rho-inf", type=float, help="Free-stream density [kg/m³] for kinematic pressure.")
+@click.option("--ref-area", type=float, help="Reference area [m²] (default π d²/4).")
+@click.option("--ref-length", type=float, help="Reference length d [m].")
+@click.option("--alpha-deg", type=float, help="Angle of attack [deg] of the solution.")
+@_axes_options
+@click.option("--fix-orientation", is_flag=True, help="Reverse faces found flipped.")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@_handle_errors
+def integrate(path, fmt, time_, patches, p_ref, ref_point, mach, p_inf, t_inf, q_inf, rho_inf,
+              ref_area, ref_length, alpha_deg, nose_axis, up_axis, fix_orientation, as_json):
+    """Integrate pressure forces and moments, per patch and in total.
+
+    Prints force [N] and moment [N m] in the file's axes about --ref-point,
+    per patch and in total, the wetted area [m²], and body-axis coefficients
+    CX, CN, Cm when the free stream, the reference length and --alpha-deg are
+    given.
+
+    \b
+    Example:
+      cfd-postproc integrate postProcessing/walls/0.001/walls.vtk --p-ref 51122 \\
+          --ref-point 0.135,0,0 --mach 2 --p-inf 51122 --t-inf 166.7 \\
+          --ref-length 0.04 --alpha-deg 2 --json
+    """
+    from . import io
+    from .coefficients import BodyAxes, ReferenceValues, body_coefficients
+    from .integrate import integrate_pressure
+
+    ref = _vector(ref_point, "--ref-point")
+    q = _q_inf(mach, p_inf, t_inf, q_inf)
+    patch_list = [p.strip() for p in patches.split(",")] if patches else None
+    surface = io.read_surface(path, format=fmt, time=_time(time_), patches=patch_list,
+                              rho_inf=rho_inf)
+    res = integrate_pressure(surface, p_ref=p_ref, ref_point=ref, fix=fix_orientation)
+    out = res.to_dict()
+    out["source"] = {"path": str(path), "format": surface.source.format,
+                     "time": surface.source.time, "program": surface.source.program}
+    if q is not None and ref_length is not None and alpha_deg is not None:
+        axes = BodyAxes(_vector(nose_axis, "--nose-axis"), _vector(up_axis, "--up-axis"))
+        reference = ReferenceValues(ref_length, ref_area, ref)
+        coef = body_coefficients(res.total, q_pa=q, reference=reference, axes=axes,
+                                 alpha_rad=math.radians(alpha_deg))
+        out["coefficients"] = coef.to_dict()
+        out["coefficients"]["patches"] = {
+            k: body_coefficients(v, q_pa=q, reference=reference, axes=axes,
+                                 alpha_rad=math.radians(alpha_deg)).to_dict()
+            for k, v in res.patches.items()
+        }
+    elif any(v is not None for v in (q, ref_length, alpha_deg)):
+        click.echo("note: coefficients need the free stream (or --q-inf), --ref-length and "
+                   "--alpha-deg", err=True)
+    if as_json:
+        click.echo(json.dumps(out, indent=2))
+        return
+    click.echo(f"{path}: {surface.n_faces} faces, area {res.total.area:.6g} m², "
+               f"p_ref {p_ref:g} Pa, moments about {ref.tolist()} m")
+    click.echo(f"{'patch':<20} {'Fx [N]':>13} {'Fy [N]':>13} {'Fz [N]':>13} "
+               f"{'Mx [N m]':>13} {'My [N m]':>13} {'Mz [N m]':>13}")
+    for name, ld in list(res.patches.items()) + [("TOTAL", res.total)]:
+        click.echo(f"{name:<20} " + " ".join(f"{v:13.6g}" for v in (*ld.force, *ld.moment)))
+    if "coefficients" in out:
+        c = out["coefficients"]
+        click.echo(f"CX = {c['CX']:.6g}   CN = {c['CN']:.6g}   Cm = {c['Cm']:.6g}   "
+                   f"(α = {alpha_deg:g}°, q = {q:.6g} Pa)")
+
+
+@cli.command()
+@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.option("--format", "fmt", default="auto", show_default=True,
+              help="Reader for the surfaces (profile files are detected).")
+@click.option("--patches", default=None, help="Comma-separated patches to cut.")
+@click.option("--roll-deg", type=float, default=0.0, show_default=True,
+              help="Roll of the inclination plane about the axis [deg].")
+@click.option("--nose", default="0,0,0", show_default=True, help="Nose tip X,Y,Z [m].")
+@_axes_options
+@click.option("--d", "d_m", type=float, help="Calibre [m], for x/d.")
+@click.option("--mach", type=float, help="Free stream, for p/p∞ and Cp (with --p-inf, --t-inf).")
+@click.option("--p-inf", type=float, help="Free-stream static pressure [Pa].")
+@click.option("--t-inf", type=float, help="Free-stream static temperature [K].")
+@click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path),
+              help="Write the profiles to this CSV (default: print it).")
+@_handle_errors
+def profiles(paths, fmt, patches, roll_deg, nose, nose_axis, up_axis, d_m, mach, p_inf, t_inf,
+             out):
+    """Upper, lower and base wall-pressure profiles in the inclination plane.
+
+    Surfaces are cut by the plane through the axis at --roll-deg; exported
+    line samples (OpenFOAM sets, Fluent XY plots) are read and, where they
+    carry point coordinates, split into upper and lower.  The CSV has one row
+    per sample: label, side, coordinate, x_m, p_pa, the point, its radius and,
+    given --d and the free stream, x_over_d, p_over_pinf and cp.
+
+    \b
+    Example:
+      cfd-postproc profiles walls.vtk --d 0.04 --mach 2 --p-inf 51122 --t-inf 166.7 \\
+          --out profiles.csv
+    """
+    import pandas as pd
+
+    from . import io
+    from .coefficients import BodyAxes
+    from .flow import FreeStream
+    from .profiles import inclination_plane_profiles, split_upper_lower
+
+    axes = BodyAxes(_vector(nose_axis, "--nose-axis"), _vector(up_axis, "--up-axis"))
+    nose_m = _vector(nose, "--nose")
+    roll = math.radians(roll_deg)
+    fs = None
+    if any(v is not None for v in (mach, p_inf, t_inf)):
+        if not all(v is not None for v in (mach, p_inf, t_inf)):
+            raise click.UsageError("--mach, --p-inf and --t-inf go together")
+        fs = FreeStream.from_static(mach, p_inf, t_inf)
+    patch_list = [p.strip() for p in patches.split(",")] if patches else None
+    found = []
+    for path in paths:
+        if io.detect_format(path) in io.PROFILE_FORMATS:
+            for prof in io.read_profiles(path):
+                if prof.points is not None and prof.side == "unknown":
+                    found.extend(split_upper_lower(prof, axes=axes, nose_m=nose_m, roll_rad=roll))
+                else:
+                    found.append(prof)
+        else:
+            surface = io.read_surface(path, format=fmt)
+            found.extend(inclination_plane_profiles(surface, axes=axes, nose_m=nose_m,
+                                                    roll_rad=roll, patches=patch_list))
+    frames = []
+    for prof in found:
+        df = pd.DataFrame({"label": prof.label, "side": prof.side, "coordinate": prof.coordinate,
+                           "x_m": prof.x, "p_pa": prof.absolute_pressure()})
+        if prof.points is not None:
+            df["px_m"], df["py_m"], df["pz_m"] = prof.points.T
+        if prof.radius is not None:
+            df["radius_m"] = prof.radius
+        if d_m is not None:
+            df["x_over_d"] = prof.x / d_m
+        if fs is not None:
+            df["p_over_pinf"] = df["p_pa"] / fs.p
+            df["cp"] = (df["p_pa"] - fs.p) / fs.q
+        frames.append(df)
+    table = pd.concat(frames, ignore_index=True)
+    if out is None:
+        click.echo(table.to_csv(index=False), nl=False)
+    else:
+        table.to_csv(out, index=False)
+        click.echo(f"{len(found)} profiles, {len(table)} samples -> {out}", err=True)
+
+
+@cli.command()
+@click.argument("case_file", type=click.Path(exists=True, path_type=Path))
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@_handle_errors
+def sweep(case_file, as_json):
+    """CX0, CNα, Cmα of every configuration of a case, and the cavity comparison.
+
+    Reads CASE.toml (or a folder holding case.toml), integrates every run of
+    every [[cfd]] configuration about the centre of gravity and the base, fits
+    the α sweeps (slopes per radian) and prints the Table 1 comparison.
+
+    \b
+    Example:
+      cfd-postproc sweep cases/drev_isl_m2/case.toml --json
+    """
+    from .case import load_case
+    from .study import analyse_case
+
+    case = load_case(case_file)
+    label = "  ".join(f"{c.variant}: {len(c.runs)} runs" for c in case.configurations)
+    click.echo(f"{case.name}: {label}", err=True)
+    with click.progressbar(length=sum(len(c.runs) for c in case.configurations),
+                           label="integrating", file=sys.stderr) as bar:
+        result = analyse_case(case, progress=lambda _label: bar.update(1))
+    if as_json:
+        click.echo(json.dumps(result.to_dict(), indent=2, default=float))
+        return
+    for name, ca in result.configurations.items():
+        sw = ca.sweep
+        click.echo(f"\n[{name}] {ca.configuration.solver}")
+        click.echo(f"{'alpha [deg]':>12} {'CX':>10} {'CN':>10} {'Cm (CG)':>10} {'Cm (base)':>10}")
+        for ra in ca.runs:
+            click.echo(f"{ra.run.alpha_deg:12.3g} {ra.coefficients.cx:10.5f} "
+                       f"{ra.coefficients.cn:10.5f} {ra.coefficients.cm:10.5f} "
+                       f"{ra.coefficients_base.cm:10.5f}")
+        click.echo(f"CX0 = {sw.cx0:.4f} ({sw.cx0_method})   CNα = {sw.cn_alpha:.4f} /rad   "
+                   f"Cmα(CG) = {sw.cm_alpha:.4f} /rad   "
+                   f"Cmα(base) = {ca.sweep_base.cm_alpha:.4f} /rad")
+    click.echo("\nComparison (Table 1 shape):")
+    click.echo(result.comparison.to_string(float_format=lambda v: f"{v:.4g}"))
+
+
+def main(argv: list[str] | None = None) -> None:
+    """Console-script entry point."""
+    cli.main(args=argv, prog_name="cfd-postproc")
+
+
+if __name__ == "__main__":  # pragma: no cover
+    main()

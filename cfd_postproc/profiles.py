@@ -60,7 +60,8 @@ def inclination_plane_profiles(
 
     Every face crossing the plane contributes one sample at the midpoint of its
     cut segment: the face value for cell pressure, the mean of the two
-    edge-interpolated values for point pressure.  Vertices exactly on the plane
+    edge-interpolated values for point pressure; the two extreme segment ends
+    are added so that a profile spans its patch from end to end.  Vertices exactly on the plane
     count as being on its positive (pitch-axis) side, so a plane running along
     mesh edges takes the faces of one side only, consistently.
 
@@ -128,36 +129,47 @@ def inclination_plane_profiles(
     mid = 0.5 * (pa + pb)
     if sub.pressure_location == "point":
         p = sub.absolute_pressure()
-        val = 0.5 * ((p[v0] + ta * (p[v1] - p[v0])) + (p[v0] + tb * (p[v2] - p[v0])))
+        va, vb = p[v0] + ta * (p[v1] - p[v0]), p[v0] + tb * (p[v2] - p[v0])
     else:
-        val = sub.absolute_pressure()[face_of]
+        va = vb = sub.absolute_pressure()[face_of]
+    val = 0.5 * (va + vb)
     # several triangles of one polygon may be cut: one sample per cut segment is fine
     patch_of = sub.patch_ids[face_of]
     n_hat = sub.face_areas / np.maximum(sub.face_area_magnitudes, 1e-300)[:, None]
     disc = np.abs(n_hat @ aft)[face_of] > base_threshold  # faces normal to the axis
-    axial = mid @ aft
     vert = mid @ up
-    radius = np.linalg.norm(mid - np.outer(axial, aft), axis=1)
     src = sub.source
     meta = SourceInfo(src.path, src.format, src.time, src.program,
                       {**src.metadata, "cut": "inclination plane", "roll_rad": roll_rad})
     out: list[Profile] = []
 
-    def emit(m: NDArray, side: str, coord: NDArray, kind: str, name: str) -> None:
+    def emit(m: NDArray, side: str, direction: NDArray, kind: str, name: str) -> None:
+        """Add one profile: segment midpoints plus the two extreme segment ends.
+
+        The ends make the profile span the whole cut, not half a face short.
+        """
         if m.sum() < 2:
             return
-        order = np.argsort(coord[m], kind="stable")
+        ends = np.concatenate([pa[m], pb[m]])
+        end_vals = np.concatenate([va[m], vb[m]])
+        end_c = ends @ direction
+        lo, hi = int(np.argmin(end_c)), int(np.argmax(end_c))
+        pts = np.concatenate([ends[[lo]], mid[m], ends[[hi]]])
+        vals = np.concatenate([end_vals[[lo]], val[m], end_vals[[hi]]])
+        coord = pts @ direction
+        order = np.argsort(coord, kind="stable")
+        rad = np.linalg.norm(pts - np.outer(pts @ aft, aft), axis=1)
         out.append(Profile(
-            x=coord[m][order], pressure=val[m][order], side=side, label=name,
-            coordinate=kind, points=(mid[m] + nose)[order], radius=radius[m][order],
+            x=coord[order], pressure=vals[order], side=side, label=name,
+            coordinate=kind, points=(pts + nose)[order], radius=rad[order],
             pressure_kind="absolute", source=meta,
         ))
 
     for pid, name in enumerate(sub.patch_names):
         sel = patch_of == pid
-        emit(sel & ~disc & (vert >= 0.0), "upper", axial, "axial", name)
-        emit(sel & ~disc & (vert < 0.0), "lower", axial, "axial", name)
-        emit(sel & disc, "base", vert, "radial", name)
+        emit(sel & ~disc & (vert >= 0.0), "upper", aft, "axial", name)
+        emit(sel & ~disc & (vert < 0.0), "lower", aft, "axial", name)
+        emit(sel & disc, "base", up, "radial", name)
     if not out:
         msg = (
             f"{surface.source.describe()}: the inclination plane (roll {np.degrees(roll_rad):g}°) "

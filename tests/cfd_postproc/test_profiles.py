@@ -50,13 +50,15 @@ def test_point_pressure_profiles_are_exact_for_linear_pressure(roll_deg):
     for p in profs:
         np.testing.assert_allclose(p.pressure, P0 + p.points @ GRAD, rtol=1e-12)
         np.testing.assert_allclose(p.points @ normal, 0.0, atol=1e-12)  # in the plane
-        if p.side == "upper":
-            assert (p.points @ up > 0).all()
+        if p.side == "upper":  # the nose apex, on the axis, ends both generators
+            assert (p.points @ up > -1e-15).all() and (p.points @ up > 0).sum() >= p.n - 1
         elif p.side == "lower":
-            assert (p.points @ up < 0).all()
+            assert (p.points @ up < 1e-15).all() and (p.points @ up < 0).sum() >= p.n - 1
         if p.coordinate == "axial":
             np.testing.assert_allclose(p.x, p.points[:, 0])  # aft of the nose at x = 0
             assert np.all(np.diff(p.x) >= 0)
+            if p.label == "body":  # the profile spans the patch from end to end
+                assert p.x[0] == pytest.approx(LC) and p.x[-1] == pytest.approx(L)
         else:
             np.testing.assert_allclose(p.x, p.points @ up, atol=1e-15)
             np.testing.assert_allclose(p.points[:, 0], L, atol=1e-12)  # across the base

@@ -38,6 +38,7 @@ Schema::
     roll_deg = 0.0                     # inclination plane roll for profiles
     outer_patches = ["body"]           # optional: outer-body patches for profiles
     cavity_patches = ["cavity"]        # optional: cavity walls for the cavity metric
+    fin_patches = ["fins"]             # optional: not bodies of revolution (profile method)
     time = "latest"                    # optional: "latest" or a number
     rho_inf_kg_m3 = 1.0684             # optional: for kinematic pressure
       [[cfd.runs]]
@@ -68,7 +69,7 @@ __all__ = ["CfdCase", "CfdConfiguration", "CfdRun", "ModelDefinition", "load_cas
 _MODEL_KEYS = {"name", "d_m", "area_m2", "length_m", "nose_m", "axis", "up", "cg_m", "base_m",
                "iy_kg_m2", "mass_kg", "notes"}
 _CFD_KEYS = {"variant", "solver", "format", "patches", "p_ref_pa", "roll_deg", "outer_patches",
-             "cavity_patches", "time", "rho_inf_kg_m3", "runs", "notes"}
+             "cavity_patches", "fin_patches", "time", "rho_inf_kg_m3", "runs", "notes"}
 _RUN_KEYS = {"alpha_deg", "surface", "profiles", "forces", "force_coeffs", "notes"}
 
 
@@ -139,6 +140,7 @@ class CfdConfiguration:
     roll_deg: float = 0.0
     outer_patches: tuple[str, ...] | None = None
     cavity_patches: tuple[str, ...] = ()
+    fin_patches: tuple[str, ...] = ()
     time: str | float = "latest"
     rho_inf_kg_m3: float | None = None
 
@@ -319,6 +321,7 @@ def _configuration(data: Any, where: str, base: Path, check_paths: bool) -> CfdC
         roll_deg=t.number("roll_deg", 0.0),
         outer_patches=t.strings("outer_patches"),
         cavity_patches=t.strings("cavity_patches") or (),
+        fin_patches=t.strings("fin_patches") or (),
         time=time,
         rho_inf_kg_m3=t.optional_number("rho_inf_kg_m3", positive=True),
     )

@@ -43,6 +43,7 @@ from dataclasses import dataclass, field
 from typing import Literal
 
 import numpy as np
+import pandas as pd
 from numpy.typing import NDArray
 
 from .coefficients import BodyAxes, BodyCoefficients, ReferenceValues, axial_station
@@ -51,10 +52,14 @@ from .surface import Profile
 
 __all__ = [
     "ASSUMPTIONS",
+    "NOT_CAPTURED",
     "Disc",
     "ProfileCoefficients",
     "Strip",
+    "compare_methods",
+    "estimate_from_profiles",
     "profile_coefficients",
+    "strip_from_profiles",
 ]
 
 ASSUMPTIONS = (
@@ -99,8 +104,6 @@ class Disc:
 
     Parameters
     ----------
-    x_m : float
-        Axial station (aft of the nose) [m].
     r_inner_m, r_outer_m : float
         Radii of the annulus [m] (0 for a full disc).
     profile : Profile or None
@@ -109,14 +112,17 @@ class Disc:
         Uniform pressure [Pa, absolute] instead of a profile.
     label : str
         Name.
+    x_m : float or None
+        Axial station (aft of the nose) [m], for the record: a disc's axial
+        force acts along the axis and its loads do not depend on it.
     """
 
-    x_m: float
     r_inner_m: float
     r_outer_m: float
     profile: Profile | None = None
     pressure_pa: float | None = None
     label: str = "base"
+    x_m: float | None = None
 
 
 @dataclass(frozen=True, eq=False)
@@ -362,3 +368,96 @@ def _merged(p: Profile) -> Profile:
     pr = np.bincount(inverse, weights=s.absolute_pressure()) / cnt
     rad = None if s.radius is None else np.bincount(inverse, weights=s.radius) / cnt
     return Profile(x, pr, s.side, s.label, s.coordinate, None, rad, "absolute", 0.0, s.source)
+
+
+NOT_CAPTURED = "not captured by the profile method"
+
+
+def estimate_from_profiles(
+    profiles: Sequence[Profile],
+    *,
+    q_pa: float,
+    reference: ReferenceValues,
+    axes: BodyAxes | None = None,
+    nose_m: Sequence[float] = (0.0, 0.0, 0.0),
+    p_ref: float = 0.0,
+    cavity_patches: Sequence[str] = (),
+    excluded_patches: Sequence[str] = (),
+) -> ProfileCoefficients:
+    """The profile-method estimate of one run from its inclination-plane profiles.
+
+    Every label (patch) with an upper and a lower axial profile becomes a
+    :class:`Strip` (``inner`` for ``cavity_patches``); every radial (base)
+    profile becomes a :class:`Disc` facing aft over the radii it covers (an
+    annulus when it does not reach the axis).  ``excluded_patches`` (fins,
+    sting: not bodies of revolution) are left out; see :func:`compare_methods`.
+    Parts are keyed by patch, discs as ``"<patch> (disc)"``.
+    """
+    labels = dict.fromkeys(p.label for p in profiles if p.label not in excluded_patches)
+    strips: list[Strip] = []
+    discs: list[Disc] = []
+    for label in labels:
+        mine = [p for p in profiles if p.label == label]
+        sides = {p.side for p in mine}
+        if {"upper", "lower"} <= sides:
+            strips.append(strip_from_profiles(mine, label, inner=label in cavity_patches))
+        for p in mine:
+            if p.side != "base":
+                continue
+            rho = np.abs(p.x)
+            r_out = float(rho.max())
+            r_in = float(rho.min()) if rho.min() > 0.02 * r_out else 0.0
+            discs.append(Disc(r_in, r_out, profile=p, label=f"{label} (disc)"))
+    if not strips and not discs:
+        msg = "no upper/lower or base profiles to apply the profile method to"
+        raise ProfileError(msg)
+    return profile_coefficients(strips, discs, q_pa=q_pa, reference=reference, axes=axes,
+                                nose_m=nose_m, p_ref=p_ref)
+
+
+def compare_methods(
+    surface_patches: dict[str, BodyCoefficients],
+    estimate: ProfileCoefficients,
+) -> pd.DataFrame:
+    """Per-patch and total CX, CN, Cm by both methods and their differences.
+
+    Parameters
+    ----------
+    surface_patches : dict
+        Patch → surface-integrated coefficients (same reference point).
+    estimate : ProfileCoefficients
+        The profile-method estimate (parts keyed by patch or ``"<patch> (disc)"``).
+
+    Returns
+    -------
+    pandas.DataFrame
+        Index: patches then ``"total"``; columns ``CX_surface``, ``CX_profile``,
+        ``CX_diff`` (profile − surface) and the same for CN and Cm, and a
+        ``note``: patches the profile method leaves out are marked
+        :data:`NOT_CAPTURED` (their whole surface value is the difference).
+    """
+    per_patch: dict[str, np.ndarray] = {}
+    for key, vals in estimate.parts.items():
+        patch = key[: -len(" (disc)")] if key.endswith(" (disc)") else key
+        per_patch[patch] = per_patch.get(patch, np.zeros(3)) + np.asarray(vals)
+    rows = {}
+    for name, c in surface_patches.items():
+        surf = np.array([c.cx, c.cn, c.cm])
+        prof = per_patch.get(name)
+        row: dict[str, float | str] = {}
+        for k, coef in enumerate(("CX", "CN", "Cm")):
+            row[f"{coef}_surface"] = surf[k]
+            row[f"{coef}_profile"] = np.nan if prof is None else prof[k]
+            row[f"{coef}_diff"] = -surf[k] if prof is None else prof[k] - surf[k]
+        row["note"] = NOT_CAPTURED if prof is None else ""
+        rows[name] = row
+    surf_tot = np.sum([[c.cx, c.cn, c.cm] for c in surface_patches.values()], axis=0)
+    prof_tot = np.array([estimate.cx, estimate.cn, estimate.cm])
+    total: dict[str, float | str] = {}
+    for k, coef in enumerate(("CX", "CN", "Cm")):
+        total[f"{coef}_surface"] = surf_tot[k]
+        total[f"{coef}_profile"] = prof_tot[k]
+        total[f"{coef}_diff"] = prof_tot[k] - surf_tot[k]
+    total["note"] = ""
+    rows["total"] = total
+    return pd.DataFrame.from_dict(rows, orient="index")

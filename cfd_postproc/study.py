@@ -36,6 +36,7 @@ from .cavity import CavityMetric, cavity_metric, compare_configurations
 from .coefficients import BodyCoefficients, SweepResult, body_coefficients, fit_sweep
 from .errors import CaseFileError, ProfileError
 from .integrate import IntegrationResult, integrate_pressure
+from .profile_method import ProfileCoefficients, compare_methods, estimate_from_profiles
 from .profiles import inclination_plane_profiles, split_upper_lower
 from .surface import Profile
 
@@ -83,6 +84,14 @@ class RunAnalysis:
         Inclination-plane profiles (cut from the surface, or exported ones).
     inputs : Mapping[str, str]
         Input file → SHA-256.
+    profile_estimate : ProfileCoefficients or None
+        The profile method's coefficients about the centre of gravity
+        (:mod:`cfd_postproc.profile_method`), None when the profiles do not
+        allow it (``profile_note`` says why).
+    profile_estimate_base : ProfileCoefficients or None
+        The same about the base.
+    profile_note : str
+        Why there is no profile estimate, if there is none.
     """
 
     run: CfdRun
@@ -92,6 +101,15 @@ class RunAnalysis:
     patch_coefficients: Mapping[str, BodyCoefficients]
     profiles: tuple[Profile, ...]
     inputs: Mapping[str, str]
+    profile_estimate: ProfileCoefficients | None = None
+    profile_estimate_base: ProfileCoefficients | None = None
+    profile_note: str = ""
+
+    def method_comparison(self) -> pd.DataFrame | None:
+        """Per-patch CX, CN, Cm from the surface and from the profiles, and their differences."""
+        if self.profile_estimate is None:
+            return None
+        return compare_methods(dict(self.patch_coefficients), self.profile_estimate)
 
     def profile(self, label: str, side: str) -> Profile | None:
         """The profile of a patch (label) and side, if there is one."""
@@ -119,6 +137,8 @@ class ConfigurationAnalysis:
         Per-patch sweeps about the centre of gravity (the fins' and cavity's share).
     cavity : Mapping[float, CavityMetric]
         α [deg] → cavity metric, where defined.
+    profile_sweep, profile_sweep_base : SweepResult or None
+        The same sweeps from the profile method (None if any run lacks it).
     """
 
     configuration: CfdConfiguration
@@ -127,14 +147,27 @@ class ConfigurationAnalysis:
     sweep_base: SweepResult
     patch_sweeps: Mapping[str, SweepResult]
     cavity: Mapping[float, CavityMetric] = field(default_factory=lambda: MappingProxyType({}))
+    profile_sweep: SweepResult | None = None
+    profile_sweep_base: SweepResult | None = None
 
     def summary(self) -> dict[str, float]:
-        """The Table 1 numbers of this configuration."""
+        """The Table 1 numbers of this configuration (surface integration)."""
         return {
             "cx0": self.sweep.cx0,
             "cn_alpha": self.sweep.cn_alpha,
             "cm_alpha_base": self.sweep_base.cm_alpha,
             "cm_alpha_cg": self.sweep.cm_alpha,
+        }
+
+    def profile_summary(self) -> dict[str, float] | None:
+        """The Table 1 numbers from the profile method, if available."""
+        if self.profile_sweep is None or self.profile_sweep_base is None:
+            return None
+        return {
+            "cx0": self.profile_sweep.cx0,
+            "cn_alpha": self.profile_sweep.cn_alpha,
+            "cm_alpha_base": self.profile_sweep_base.cm_alpha,
+            "cm_alpha_cg": self.profile_sweep.cm_alpha,
         }
 
 
@@ -184,6 +217,7 @@ class CaseAnalysis:
                 "patches": list(ca.runs[0].integration.patches),
                 "p_ref_pa": ca.runs[0].integration.p_ref,
                 "summary": ca.summary(),
+                "profile_summary": ca.profile_summary(),
                 "sweep_cg": ca.sweep.to_dict(),
                 "sweep_base": ca.sweep_base.to_dict(),
                 "patch_sweeps": {
@@ -251,8 +285,17 @@ def _analyse_run(case: CfdCase, cfg: CfdConfiguration, run: CfdRun) -> RunAnalys
                 except ProfileError:
                     pass
             profiles.append(prof)
+    estimate = estimate_base = None
+    note = ""
+    try:
+        kw = dict(q_pa=case.flow.q, axes=model.axes, nose_m=model.nose_m, p_ref=p_ref,
+                  cavity_patches=cfg.cavity_patches, excluded_patches=cfg.fin_patches)
+        estimate = estimate_from_profiles(profiles, reference=model.reference, **kw)
+        estimate_base = estimate_from_profiles(profiles, reference=base_ref, **kw)
+    except ProfileError as exc:
+        note = str(exc)
     return RunAnalysis(run, res, coef, coef_base, MappingProxyType(per_patch), tuple(profiles),
-                       MappingProxyType(inputs))
+                       MappingProxyType(inputs), estimate, estimate_base, note)
 
 
 def _cavity_metric(case: CfdCase, cfg: CfdConfiguration, ra: RunAnalysis) -> CavityMetric | None:
@@ -306,8 +349,17 @@ def analyse_configuration(
         m = _cavity_metric(case, cfg, r)
         if m is not None:
             cav[r.run.alpha_deg] = m
+    p_sweep = p_sweep_base = None
+    if all(r.profile_estimate is not None for r in runs):
+        p_sweep = fit_sweep(alphas, [r.profile_estimate.as_body_coefficients(r.run.alpha_rad)
+                                     for r in runs], reference=model.reference, axes=model.axes)
+        p_sweep_base = fit_sweep(
+            alphas, [r.profile_estimate_base.as_body_coefficients(r.run.alpha_rad) for r in runs],
+            reference=model.reference.with_point(model.base_m), axes=model.axes,
+        )
     return ConfigurationAnalysis(cfg, tuple(runs), sweep, sweep_base,
-                                 MappingProxyType(patch_sweeps), MappingProxyType(cav))
+                                 MappingProxyType(patch_sweeps), MappingProxyType(cav),
+                                 p_sweep, p_sweep_base)
 
 
 def analyse_case(
@@ -337,6 +389,10 @@ def analyse_case(
     analyses = {c.variant: analyse_configuration(case, c, progress=progress)
                 for c in case.configurations}
     base = baseline or ("reference" if "reference" in analyses else next(iter(analyses)))
-    table = compare_configurations({k: v.summary() for k, v in analyses.items()},
-                                   baseline=base, references=references)
+    values = {k: v.summary() for k, v in analyses.items()}
+    for k, v in analyses.items():  # a column for each method (issue: profiles vs surface)
+        ps = v.profile_summary()
+        if ps is not None:
+            values[f"{k} [profiles]"] = ps
+    table = compare_configurations(values, baseline=base, references=references)
     return CaseAnalysis(case, MappingProxyType(analyses), table, base)

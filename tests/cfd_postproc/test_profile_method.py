@@ -114,7 +114,7 @@ def base_disc(n, harm2=None):
     eta = np.linspace(-R, R, 2 * n + 1)
     pts = np.column_stack([np.full_like(eta, L), 0 * eta, eta])
     prof = Profile(eta, field(pts, harm2=harm2), "base", "base", "radial")
-    return Disc(L, 0.0, R, profile=prof)
+    return Disc(0.0, R, profile=prof, x_m=L)
 
 
 def profile_estimate(n, harm2=None):
@@ -190,7 +190,7 @@ def test_profiles_cut_from_the_surface_feed_the_profile_method():
     profs = inclination_plane_profiles(s, axes=AXES)
     strip = strip_from_profiles(profs, "wall")
     base = [p for p in profs if p.label == "base" and p.side == "base"][0]
-    res = profile_coefficients([strip], [Disc(L, 0.0, R, profile=base)], q_pa=Q, reference=REF,
+    res = profile_coefficients([strip], [Disc(0.0, R, profile=base)], q_pa=Q, reference=REF,
                                axes=AXES, p_ref=P_INF)
     exact = exact_coefficients()
     assert res.cn == pytest.approx(exact[1], rel=5e-3)
@@ -210,7 +210,7 @@ def test_uniform_base_pressure_and_inner_strip_signs():
     s = math.pi * D * D / 4
     assert outer.cn == pytest.approx(0.5 * math.pi * R * 1e4 * 0.1 / (Q * s))
     assert inner.cn == pytest.approx(-outer.cn) and outer.cx == 0.0
-    disc = profile_coefficients([], [Disc(L, 0.005, R, pressure_pa=P_INF - 1e4)], q_pa=Q,
+    disc = profile_coefficients([], [Disc(0.005, R, pressure_pa=P_INF - 1e4)], q_pa=Q,
                                 reference=REF, axes=AXES, p_ref=P_INF)
     assert disc.cx == pytest.approx(math.pi * (R**2 - 0.005**2) * 1e4 / (Q * s))
 
@@ -232,4 +232,29 @@ def test_bad_profiles_raise():
         profile_coefficients([Strip(Profile(x, np.ones(5), "upper"), bare)], q_pa=Q,
                              reference=REF)
     with pytest.raises(ProfileError, match="either a radial profile"):
-        profile_coefficients([], [Disc(L, 0, R)], q_pa=Q, reference=REF)
+        profile_coefficients([], [Disc(0, R)], q_pa=Q, reference=REF)
+
+
+def test_estimate_and_comparison_per_patch_with_a_fin_left_out():
+    from cfd_postproc.profile_method import NOT_CAPTURED, compare_methods, estimate_from_profiles
+
+    n = 16
+    x, r = cone_cylinder_meridian(R, LC, L, n, 3 * n, n // 2)
+    nseg = len(x) - 1
+    patch = [0] * n + [1] * (3 * n) + [2] * (n // 2)
+    s = revolved_surface(x, r, 4 * n + 1, pressure=field, location="point",
+                         patch_of_segment=patch, patch_names=("nose", "body", "base"))
+    assert nseg == len(patch)
+    profs = inclination_plane_profiles(s, axes=AXES)
+    est = estimate_from_profiles(profs, q_pa=Q, reference=REF, axes=AXES, p_ref=P_INF,
+                                 excluded_patches=["body"])  # pretend the body were a fin
+    assert set(est.parts) == {"nose", "base (disc)"}
+    res = integrate_pressure(s, p_ref=P_INF, ref_point=REF.point_m)
+    per = {k: body_coefficients(v, q_pa=Q, reference=REF, axes=AXES)
+           for k, v in res.patches.items()}
+    table = compare_methods(per, est)
+    assert table.loc["body", "note"] == NOT_CAPTURED
+    assert table.loc["body", "CN_diff"] == pytest.approx(-per["body"].cn)
+    assert table.loc["nose", "CN_profile"] == pytest.approx(per["nose"].cn, rel=2e-2)
+    assert table.loc["total", "CN_surface"] == pytest.approx(
+        body_coefficients(res.total, q_pa=Q, reference=REF, axes=AXES).cn)

@@ -30,11 +30,11 @@ from __future__ import annotations
 import warnings
 from collections.abc import Iterable, Mapping
 from dataclasses import dataclass, field
-from types import MappingProxyType
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._frozen import FrozenDict
 from .errors import OpenSurfaceWarning, OrientationError, ReferenceValueError
 from .orientation import OrientationReport, check_orientation, fix_orientation
 from .surface import Surface
@@ -130,7 +130,7 @@ class IntegrationResult:
     patches: Mapping[str, Loads]
     p_ref: float
     viscous_total: Loads | None = None
-    viscous_patches: Mapping[str, Loads] = field(default_factory=lambda: MappingProxyType({}))
+    viscous_patches: Mapping[str, Loads] = field(default_factory=lambda: FrozenDict({}))
     orientation: OrientationReport | None = None
     pressure_location: str = "cell"
 
@@ -345,10 +345,10 @@ def integrate_pressure(
             for i, name in enumerate(surface.patch_names)
         }
         tot = Loads(fa.sum(0), ma.sum(0), ref, float(mags.sum()), surface.n_faces)
-        return tot, MappingProxyType(per)
+        return tot, FrozenDict(per)
 
     total, per_patch = pack(fp, mp)
-    v_total, v_patches = None, MappingProxyType({})
+    v_total, v_patches = None, FrozenDict({})
     if viscous:
         if surface.wall_shear is None:
             from .errors import MissingFieldError

@@ -26,11 +26,11 @@ import hashlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from types import MappingProxyType
 
 import numpy as np
 import pandas as pd
 
+from ._frozen import FrozenDict
 from .case import CfdCase, CfdConfiguration, CfdRun
 from .cavity import CavityMetric, cavity_metric, compare_configurations
 from .coefficients import BodyCoefficients, SweepResult, body_coefficients, fit_sweep
@@ -146,7 +146,7 @@ class ConfigurationAnalysis:
     sweep: SweepResult
     sweep_base: SweepResult
     patch_sweeps: Mapping[str, SweepResult]
-    cavity: Mapping[float, CavityMetric] = field(default_factory=lambda: MappingProxyType({}))
+    cavity: Mapping[float, CavityMetric] = field(default_factory=lambda: FrozenDict({}))
     profile_sweep: SweepResult | None = None
     profile_sweep_base: SweepResult | None = None
 
@@ -294,8 +294,8 @@ def _analyse_run(case: CfdCase, cfg: CfdConfiguration, run: CfdRun) -> RunAnalys
         estimate_base = estimate_from_profiles(profiles, reference=base_ref, **kw)
     except ProfileError as exc:
         note = str(exc)
-    return RunAnalysis(run, res, coef, coef_base, MappingProxyType(per_patch), tuple(profiles),
-                       MappingProxyType(inputs), estimate, estimate_base, note)
+    return RunAnalysis(run, res, coef, coef_base, FrozenDict(per_patch), tuple(profiles),
+                       FrozenDict(inputs), estimate, estimate_base, note)
 
 
 def _cavity_metric(case: CfdCase, cfg: CfdConfiguration, ra: RunAnalysis) -> CavityMetric | None:
@@ -358,7 +358,7 @@ def analyse_configuration(
             reference=model.reference.with_point(model.base_m), axes=model.axes,
         )
     return ConfigurationAnalysis(cfg, tuple(runs), sweep, sweep_base,
-                                 MappingProxyType(patch_sweeps), MappingProxyType(cav),
+                                 FrozenDict(patch_sweeps), FrozenDict(cav),
                                  p_sweep, p_sweep_base)
 
 
@@ -395,4 +395,4 @@ def analyse_case(
         if ps is not None:
             values[f"{k} [profiles]"] = ps
     table = compare_configurations(values, baseline=base, references=references)
-    return CaseAnalysis(case, MappingProxyType(analyses), table, base)
+    return CaseAnalysis(case, FrozenDict(analyses), table, base)

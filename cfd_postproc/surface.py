@@ -25,12 +25,12 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._frozen import FrozenDict
 from .errors import (
     InsufficientDataError,
     MissingConnectivityError,
@@ -82,12 +82,12 @@ class SourceInfo:
     format: str = "memory"
     time: float | None = None
     program: str | None = None
-    metadata: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    metadata: Mapping[str, Any] = field(default_factory=lambda: FrozenDict({}))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "path", os.fspath(self.path))
-        if not isinstance(self.metadata, MappingProxyType):
-            object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+        if not isinstance(self.metadata, FrozenDict):
+            object.__setattr__(self, "metadata", FrozenDict(dict(self.metadata)))
 
     def describe(self) -> str:
         """Short human-readable origin for error messages."""

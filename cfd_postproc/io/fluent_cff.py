@@ -1,0 +1,243 @@
+"""Fluent native CFF case/data files (``.cas.h5`` + ``.dat.h5``).
+
+Geometry and face values come from VTK's FLUENT CFF reader with face zones
+switched on (``ReadFacesOn`` + ``EnableAllFaceArrays``: without them VTK returns
+only the cell zone).  The HDF5 structure is read with h5py for what VTK does
+not give: the zone types (default selection: zones of type wall, Fluent type
+3), the adjacent cell ``c0`` of each face, and the settings (operating
+pressure, reference depth of 2-D cases, solver version).
+
+Conventions
+-----------
+* ``SV_P`` is Fluent's static pressure, gauge relative to the operating
+  pressure.  The operating pressure is read from the case settings
+  (``(operating-pressure 101325)`` in ``settings/Rampant Variables``) and set as
+  ``pressure_offset``; the ``operating_pressure`` argument overrides it (the
+  SourceInfo records both).
+* Fluent orders face nodes so that the right-hand-rule normal points from the
+  face's ``c0`` cell (the fluid, for boundary faces) outwards: out of the
+  fluid into the body, this package's convention; faces are kept as written.
+  In 2-D cases a face is an edge n0 -> n1 and its area vector is
+  ``depth * (dy, -dx, 0)`` (the 3-D rule applied to the edge extruded along +z),
+  ``depth`` being the case's reference depth (1 m by default).
+  ``metadata["faces_towards_c0"]`` counts faces whose area vector points
+  towards their c0 cell centre (0 for a consistent file).
+"""
+
+from __future__ import annotations
+
+import os
+import re
+from collections.abc import Sequence
+from dataclasses import replace
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from ..errors import FormatError, MissingFieldError
+from ..surface import SourceInfo, Surface
+from ._common import check_file, unknown_patch_error
+from .vtk_generic import surface_from_blocks
+
+__all__ = ["FLUENT_ZONE_TYPES", "read_cff", "read_cff_zones"]
+
+FLUENT_ZONE_TYPES = {
+    2: "interior", 3: "wall", 4: "pressure-inlet", 5: "pressure-outlet", 7: "symmetry",
+    8: "periodic-shadow", 9: "pressure-far-field", 10: "velocity-inlet", 12: "periodic",
+    14: "fan", 20: "mass-flow-inlet", 24: "interface", 31: "parent", 36: "outflow",
+    37: "axis",
+}
+"""Fluent face-zone type codes (``zoneType`` in ``meshes/1/faces/zoneTopology``)."""
+
+
+def _h5():
+    try:
+        import h5py
+    except ImportError as exc:  # pragma: no cover - h5py is a dependency
+        msg = "reading Fluent CFF files needs h5py (pip install h5py)"
+        raise ImportError(msg) from exc
+    return h5py
+
+
+def _data_file(cas: Path) -> Path:
+    name = cas.name
+    if name.endswith(".cas.h5"):
+        return cas.with_name(name[: -len(".cas.h5")] + ".dat.h5")
+    return cas
+
+
+def read_cff_zones(path: str | os.PathLike[str]) -> dict[str, Any]:
+    """Zones and settings of a ``.cas.h5``: ``zones`` {name: (type, first id, last id)},
+    ``settings`` (operating pressure, reference depth, dimension, origin)."""
+    h5py = _h5()
+    p = check_file(path)
+    try:
+        with h5py.File(p, "r") as f:
+            mesh = f["meshes/1"]
+            zt = mesh["faces/zoneTopology"]
+            names = zt["name"][0].decode().split(";")
+            types = zt["zoneType"][()]
+            lo, hi = zt["minId"][()], zt["maxId"][()]
+            dim = int(np.asarray(mesh.attrs["dimension"]).ravel()[0])
+            rv = f["settings/Rampant Variables"][0].decode(errors="replace")
+            origin = f["settings/Origin"][0].decode(errors="replace")
+            c0 = np.concatenate([f[f"meshes/1/faces/c0/{k}"][()]
+                                 for k in sorted(f["meshes/1/faces/c0"], key=int)])
+    except OSError as exc:
+        raise FormatError(p, f"not a readable HDF5 Fluent case ({exc})") from exc
+    except KeyError as exc:
+        raise FormatError(p, f"not a Fluent CFF case: missing {exc}") from exc
+    zones = {
+        n: (FLUENT_ZONE_TYPES.get(int(t), f"type-{int(t)}"), int(a), int(b))
+        for n, t, a, b in zip(names, types, lo, hi, strict=True)
+    }
+    settings: dict[str, Any] = {"dimension": dim, "origin": origin}
+    for key in ("operating-pressure", "reference-depth"):
+        m = re.search(rf"\({key}\s+([-+0-9.eE]+)\)", rv)
+        if m:
+            settings[key] = float(m.group(1))
+    return {"zones": zones, "settings": settings, "c0": c0}
+
+
+def read_cff(
+    path: str | os.PathLike[str],
+    *,
+    time: str | float = "latest",
+    patches: Sequence[str] | None = None,
+    rho_inf: float | None = None,
+    pressure_field: str | None = None,
+    operating_pressure: float | None = None,
+) -> Surface:
+    """Wall face zones of a Fluent CFF case/data pair as a Surface.
+
+    Parameters
+    ----------
+    path : path-like
+        The ``.cas.h5`` (its ``.dat.h5`` must sit beside it).
+    patches : sequence of str, optional
+        Face zones to read (any type); default: all wall zones.
+    pressure_field : str, optional
+        Face array; default ``SV_P``.
+    operating_pressure : float, optional
+        Operating pressure [Pa]; default: the case setting.
+    time, rho_inf
+        Not used (one data file holds one solution).
+    """
+    import pyvista as pv
+
+    p = check_file(path)
+    info = read_cff_zones(p)
+    zones, settings = info["zones"], info["settings"]
+    dat = _data_file(p)
+    if not dat.is_file():
+        raise MissingFieldError(
+            f"{p}: no data file {dat.name} beside the case: the case holds the mesh only; "
+            "write the data (File > Write > Data) or copy the .dat.h5 next to it"
+        )
+    walls = [n for n, (t, _, _) in zones.items() if t == "wall"]
+    faces = [n for n, (t, _, _) in zones.items() if t != "interior"]
+    if patches is None:
+        wanted = walls
+        if not wanted:
+            raise MissingFieldError(f"{p}: no wall zone; face zones: {', '.join(faces)}")
+    else:
+        wanted = [patches] if isinstance(patches, str) else list(patches)
+        if any(w not in zones for w in wanted):
+            raise unknown_patch_error(str(p), wanted, list(zones))
+    field = pressure_field or "SV_P"
+    try:
+        with pv.VtkErrorCatcher(raise_errors=True):
+            reader = pv.FLUENTCFFReader(str(p))
+            reader.reader.ReadFacesOn()
+            reader.reader.EnableAllFaceArrays()
+            data = reader.read()
+    except Exception as exc:
+        raise FormatError(p, f"VTK's FLUENT CFF reader failed ({exc})") from exc
+    names = [data.get_block_name(i) for i in range(data.n_blocks)]
+    cells = data[0]
+    blocks = []
+    for n in wanted:
+        if n not in names:
+            raise FormatError(p, f"VTK returned no block for face zone {n!r}")
+        b = data[names.index(n)]
+        if field not in b.cell_data:
+            raise MissingFieldError(
+                f"{p}: face zone {n!r} has no {field!r}; arrays: {', '.join(b.cell_data.keys())}"
+            )
+        blocks.append((n, b))
+
+    op = settings.get("operating-pressure")
+    meta: dict[str, Any] = {
+        "pressure_field": field,
+        "pressure_kind_note": "SV_P is gauge static pressure (relative to operating pressure)",
+        "operating_pressure_case": op,
+        "zone_types": {n: zones[n][0] for n in wanted},
+        "dimension": settings["dimension"],
+        "data_file": str(dat),
+    }
+    if operating_pressure is not None:
+        offset = float(operating_pressure)
+        meta["operating_pressure_source"] = "argument"
+    elif op is not None:
+        offset = op
+        meta["operating_pressure_source"] = "case settings (operating-pressure)"
+    else:
+        offset = 0.0
+        meta["operating_pressure_source"] = "unknown: offset 0, pass operating_pressure="
+    kind = "gauge" if field == "SV_P" else "absolute"
+    src = SourceInfo(p, "fluent-cff", None, settings["origin"], meta)
+    cc = np.asarray(cells.cell_centers().points) if cells is not None else None
+    if settings["dimension"] == 2:
+        surf = _surface_2d(blocks, field, kind, offset, src, settings)
+    else:
+        surf = surface_from_blocks(
+            blocks, source=src, pressure_field=field, pressure_kind=kind, pressure_offset=offset
+        )
+    if cc is not None:
+        towards = _count_towards_c0(surf, info["c0"], zones, wanted, cc)
+        meta["faces_towards_c0"] = towards
+        surf = replace(surf, source=SourceInfo(p, "fluent-cff", None, settings["origin"], meta))
+    return surf
+
+
+def _surface_2d(blocks, field, kind, offset, src, settings) -> Surface:
+    depth = float(settings.get("reference-depth", 1.0))
+    centres, areas, pres, pids = [], [], [], []
+    for k, (_, b) in enumerate(blocks):
+        from vtkmodules.util.numpy_support import vtk_to_numpy
+
+        cellarr = b.GetCells()
+        off = vtk_to_numpy(cellarr.GetOffsetsArray())
+        conn = vtk_to_numpy(cellarr.GetConnectivityArray())
+        if not np.all(np.diff(off) == 2):
+            raise FormatError(src.path, "2-D face zone with faces of more than 2 nodes")
+        pts = np.asarray(b.points, dtype=np.float64)
+        p0, p1 = pts[conn[0::2]], pts[conn[1::2]]
+        d = p1 - p0
+        a = np.zeros_like(d)
+        a[:, 0], a[:, 1] = d[:, 1] * depth, -d[:, 0] * depth
+        centres.append(0.5 * (p0 + p1))
+        areas.append(a)
+        pres.append(np.asarray(b.cell_data[field], dtype=np.float64))
+        pids.append(np.full(len(d), k, dtype=np.int32))
+    meta = dict(src.metadata)
+    meta["depth"] = depth
+    return Surface.from_face_vectors(
+        np.concatenate(centres), np.concatenate(areas), np.concatenate(pres),
+        patch_ids=np.concatenate(pids), patch_names=[n for n, _ in blocks],
+        pressure_kind=kind, pressure_offset=offset,
+        source=SourceInfo(src.path, src.format, None, src.program, meta),
+    )
+
+
+def _count_towards_c0(surf: Surface, c0, zones, wanted, cc) -> int:
+    """Faces whose area vector points towards their c0 cell (0 when consistent)."""
+    ids = np.concatenate([np.arange(zones[n][1], zones[n][2] + 1) for n in wanted])
+    if len(ids) != surf.n_faces:
+        return -1
+    cell = c0[ids - 1].astype(np.int64) - 1
+    if cell.max() >= len(cc):
+        return -1
+    to_cell = cc[cell] - surf.face_centres
+    return int(((to_cell * surf.face_areas).sum(axis=1) > 0).sum())

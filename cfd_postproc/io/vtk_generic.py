@@ -1,0 +1,431 @@
+"""Mesh-carrying formats read through pyvista/VTK: VTK (legacy, XML), STL/PLY/OBJ,
+CGNS (HDF5 and ADF), EnSight Gold and Tecplot ASCII.
+
+Also the converter every VTK-based reader of this package uses
+(:func:`surface_from_blocks`): a list of named VTK datasets becomes one
+:class:`~cfd_postproc.surface.Surface` with one patch per name.
+
+Rules (decided here, once)
+--------------------------
+* 2-D cells (triangles, quads, polygons) are kept with their vertex order, so
+  the source's face orientation is preserved.  Volume cells are reduced to
+  their outer boundary (VTK's ``vtkDataSetSurfaceFilter``), whose faces point
+  out of the volume, i.e. out of the fluid.  Lines and vertices are ignored.
+* Pressure is looked up by ``pressure_field`` or, by default, under the usual
+  names (``p``, ``pressure``, ``Pressure``, ``P``, ``static_pressure``,
+  ``SV_P``); face (cell) data is preferred over point data.
+* Values are taken as Pa, absolute, unless the caller says otherwise: these
+  formats do not carry units.  ``operating_pressure`` given to a generic reader
+  marks the pressure as gauge with that offset.
+* CGNS: the boundary patches (``BC_t`` nodes) are read; every patch name is a
+  Surface patch, gathered over all zones.  EnSight: every part is a patch
+  (its description is the name); ``time`` picks the step.  Tecplot: every zone.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+from numpy.typing import NDArray
+
+from ..errors import FormatError, MissingConnectivityError, MissingFieldError
+from ..surface import SourceInfo, Surface
+from ._common import check_file, choose_time, unknown_patch_error
+
+__all__ = [
+    "PRESSURE_NAMES",
+    "flatten_blocks",
+    "read_cgns",
+    "read_ensight",
+    "read_tecplot",
+    "read_vtk",
+    "surface_from_blocks",
+]
+
+PRESSURE_NAMES = ("p", "pressure", "Pressure", "P", "static_pressure", "StaticPressure", "SV_P")
+"""Array names taken as pressure when ``pressure_field`` is not given."""
+
+
+def flatten_blocks(data: Any, prefix: str = "") -> list[tuple[str, Any]]:
+    """Non-empty leaf datasets of a (nested) MultiBlock as ``(name, dataset)``."""
+    import pyvista as pv
+
+    if data is None:
+        return []
+    if not isinstance(data, pv.MultiBlock):
+        return [(prefix or "surface", data)] if data.n_cells > 0 else []
+    out: list[tuple[str, Any]] = []
+    for i in range(data.n_blocks):
+        name = data.get_block_name(i) or f"block{i}"
+        out += flatten_blocks(data[i], name)
+    return out
+
+
+def _polys(mesh: Any) -> tuple[NDArray, NDArray, NDArray, NDArray, Any]:
+    """Polygons of a dataset: points, offsets, connectivity, source cell of each
+    polygon (to take cell data from) and the PolyData the points belong to."""
+    import pyvista as pv
+    from vtkmodules.util.numpy_support import vtk_to_numpy
+
+    if isinstance(mesh, pv.PolyData):
+        surf = mesh
+        ids = np.arange(mesh.n_cells)
+    else:
+        # 2-D cells keep their vertex order; volumes give their outer boundary,
+        # each face carrying the id of the volume cell it bounds.
+        surf = mesh.extract_surface(
+            pass_pointid=False, pass_cellid=True, algorithm="dataset_surface"
+        )
+        ids = np.asarray(surf.cell_data["vtkOriginalCellIds"], dtype=np.int64)
+    polys = surf.GetPolys()
+    offsets = vtk_to_numpy(polys.GetOffsetsArray()).astype(np.int64)
+    conn = vtk_to_numpy(polys.GetConnectivityArray()).astype(np.int64)
+    # PolyData orders its cells verts, lines, polys, strips
+    first = surf.GetNumberOfVerts() + surf.GetNumberOfLines()
+    cell_index = ids[first : first + len(offsets) - 1]
+    return np.asarray(surf.points, dtype=np.float64), offsets, conn, cell_index, surf
+
+
+def _cell_dimensions(mesh: Any) -> NDArray:
+    import vtk
+
+    if mesh.n_cells == 0:
+        return np.zeros(0)
+    types = np.unique(np.asarray(mesh.celltypes)) if hasattr(mesh, "celltypes") else None
+    if types is None:
+        return np.array([mesh.GetCell(0).GetCellDimension()])
+    return np.array([vtk.vtkCellTypes.GetDimension(int(t)) for t in types])
+
+
+def _pick_array(
+    blocks: Sequence[tuple[str, Any]], pressure_field: str | None, where: str
+) -> tuple[str, str]:
+    """(array name, "cell" | "point") present on every block."""
+    names = [pressure_field] if pressure_field else list(PRESSURE_NAMES)
+    for loc in ("cell", "point"):
+        for n in names:
+            if all(n in (b.cell_data if loc == "cell" else b.point_data) for _, b in blocks):
+                return n, loc
+    avail = sorted(
+        {k for _, b in blocks for k in (*b.cell_data.keys(), *b.point_data.keys())}
+        - {"vtkOriginalCellIds", "vtkOriginalPointIds"}
+    )
+    what = repr(pressure_field) if pressure_field else "a pressure field (" + ", ".join(names) + ")"
+    raise MissingFieldError(
+        f"{where}: no {what} on every patch; arrays present: "
+        f"{', '.join(map(repr, avail)) or 'none'}; pass pressure_field= to choose one"
+    )
+
+
+def surface_from_blocks(
+    blocks: Sequence[tuple[str, Any]],
+    *,
+    source: SourceInfo,
+    pressure_field: str | None = None,
+    factor: float = 1.0,
+    pressure_kind: str = "absolute",
+    pressure_offset: float = 0.0,
+    patches: Sequence[str] | None = None,
+    shear_field: str | None = None,
+) -> Surface:
+    """One :class:`Surface` from named VTK datasets (same names are merged into one patch).
+
+    Parameters
+    ----------
+    blocks : sequence of (str, pyvista.DataSet)
+        Patch name and dataset.
+    source : SourceInfo
+        Origin, for the surface and error messages.
+    pressure_field : str, optional
+        Array to use; default: the first of :data:`PRESSURE_NAMES` found.
+    factor : float
+        Multiply the array by this to get Pa.
+    pressure_kind, pressure_offset
+        As :class:`Surface`.
+    patches : sequence of str, optional
+        Keep only these names (unknown names raise).
+    shear_field : str, optional
+        Cell array (3 components) with the wall shear stress [Pa].
+    """
+    where = source.describe()
+    blocks = [(n, b) for n, b in blocks if b is not None and b.n_cells > 0]
+    names_in = list(dict.fromkeys(n for n, _ in blocks))
+    if patches is not None:
+        wanted = [patches] if isinstance(patches, str) else list(patches)
+        if any(w not in names_in for w in wanted):
+            raise unknown_patch_error(where, wanted, names_in)
+        blocks = [(n, b) for n, b in blocks if n in wanted]
+        names_in = [w for w in wanted]
+    if not blocks:
+        raise MissingConnectivityError(f"{where}: no surface cells found")
+    field, loc = _pick_array(blocks, pressure_field, where)
+    pts_all, off_all, conn_all, p_all, pid_all, shear_all = [], [0], [], [], [], []
+    n_pts = 0
+    n_conn = 0
+    for name, mesh in blocks:
+        pts, off, conn, cell_index, surf = _polys(mesh)
+        if len(off) < 2:
+            raise MissingConnectivityError(
+                f"{where}: patch {name!r} has no polygons (points or lines only); "
+                "integration needs faces: export a surface mesh"
+            )
+        if loc == "cell":
+            vals = np.asarray(mesh.cell_data[field], dtype=np.float64)[cell_index]
+        else:
+            vals = np.asarray(surf.point_data[field], dtype=np.float64)
+        if vals.ndim != 1:
+            raise MissingFieldError(
+                f"{where}: array {field!r} of patch {name!r} has {vals.shape[1]} components, "
+                "a scalar pressure was expected"
+            )
+        if shear_field is not None and shear_field in mesh.cell_data:
+            shear_all.append(np.asarray(mesh.cell_data[shear_field], dtype=np.float64)[cell_index])
+        pts_all.append(pts)
+        conn_all.append(conn + n_pts)
+        off_all.append(off[1:] + n_conn)
+        p_all.append(vals)
+        pid_all.append(np.full(len(off) - 1, names_in.index(name), dtype=np.int32))
+        n_pts += len(pts)
+        n_conn += len(conn)
+    shear = np.concatenate(shear_all) if len(shear_all) == len(blocks) else None
+    return Surface.from_polygons(
+        np.concatenate(pts_all),
+        (np.concatenate([np.array([0]), *off_all[1:]]), np.concatenate(conn_all)),
+        np.concatenate(p_all) * factor,
+        pressure_location=loc,
+        patch_ids=np.concatenate(pid_all),
+        patch_names=names_in,
+        pressure_kind=pressure_kind,  # type: ignore[arg-type]
+        pressure_offset=pressure_offset,
+        wall_shear=shear,
+        source=source,
+    )
+
+
+# ----------------------------------------------------------------- readers
+def _vtk_errors_to_exceptions():
+    """Context in which VTK error messages become Python exceptions."""
+    import pyvista as pv
+
+    return pv.VtkErrorCatcher(raise_errors=True)
+
+
+def _generic_kind(operating_pressure: float | None) -> tuple[str, float, dict]:
+    if operating_pressure is None:
+        return "absolute", 0.0, {"pressure_note": "units not stored in the file: taken as Pa"}
+    return (
+        "gauge",
+        float(operating_pressure),
+        {"pressure_note": "gauge, offset = operating_pressure argument"},
+    )
+
+
+def read_vtk(
+    path: str | os.PathLike[str],
+    *,
+    time: str | float = "latest",
+    patches: Sequence[str] | None = None,
+    rho_inf: float | None = None,
+    pressure_field: str | None = None,
+    operating_pressure: float | None = None,
+    format_name: str = "vtk",
+) -> Surface:
+    """Any surface pyvista reads (VTK legacy/XML, STL, PLY, OBJ, VTM) with a pressure array.
+
+    Every block of a multi-block file is a patch; a single dataset is one patch
+    named after the file.  Parameters as :func:`cfd_postproc.io.read_surface`;
+    ``rho_inf`` multiplies the values (kinematic pressure) when given.
+    """
+    import pyvista as pv
+
+    p = check_file(path)
+    where = str(p)
+    try:
+        with _vtk_errors_to_exceptions():
+            data = pv.read(p)
+    except Exception as exc:
+        raise FormatError(p, f"pyvista/VTK could not read the file ({exc})") from exc
+    blocks = flatten_blocks(data, p.name.split(".")[0])
+    if not blocks:
+        raise FormatError(p, "the file holds no cells", hint="is it a complete export?")
+    kind, offset, meta = _generic_kind(operating_pressure)
+    factor = 1.0
+    if rho_inf is not None:
+        factor, kind = float(rho_inf), "gauge"
+        meta["rho_inf"] = float(rho_inf)
+    src = SourceInfo(p, format_name, None, None, meta)
+    surf = surface_from_blocks(
+        blocks,
+        source=src,
+        pressure_field=pressure_field,
+        factor=factor,
+        pressure_kind=kind,
+        pressure_offset=offset,
+        patches=patches,
+    )
+    return surf
+
+
+def read_cgns(
+    path: str | os.PathLike[str],
+    *,
+    time: str | float = "latest",
+    patches: Sequence[str] | None = None,
+    rho_inf: float | None = None,
+    pressure_field: str | None = None,
+    operating_pressure: float | None = None,
+) -> Surface:
+    """The boundary patches (``BC_t``) of a CGNS file (HDF5 or ADF) as a Surface.
+
+    Patches of the same name in several zones are merged.  With no BC patches
+    in the file, the zones themselves are used (surface zones kept as they are,
+    volume zones reduced to their outer boundary).
+    """
+    import pyvista as pv
+
+    p = check_file(path)
+    try:
+        with _vtk_errors_to_exceptions():
+            reader = pv.CGNSReader(str(p))
+            reader.load_boundary_patch = True
+            reader.enable_all_bases()
+            reader.enable_all_families()
+            reader.enable_all_cell_arrays()
+            reader.enable_all_point_arrays()
+            times = list(getattr(reader, "time_values", []) or [])
+            if times:
+                reader.set_active_time_value(choose_time(times, time, str(p)))
+            data = reader.read()
+    except Exception as exc:
+        raise FormatError(p, f"the CGNS reader failed ({exc})") from exc
+    blocks = [(n, b) for n, b in _cgns_patches(data)]
+    internal = False
+    if not blocks:
+        blocks = [(n, b) for n, b in flatten_blocks(data) if n == "Internal"]
+        internal = True
+    kind, offset, meta = _generic_kind(operating_pressure)
+    meta.update(
+        {
+            "bases": list(reader.base_array_names),
+            "families": list(reader.family_array_names),
+            "patches_from": "zones (no BC patches)" if internal else "BC_t patches",
+        }
+    )
+    src = SourceInfo(p, "cgns", None, None, meta)
+    return surface_from_blocks(
+        blocks,
+        source=src,
+        pressure_field=pressure_field,
+        factor=1.0 if rho_inf is None else float(rho_inf),
+        pressure_kind="gauge" if rho_inf is not None else kind,
+        pressure_offset=offset,
+        patches=patches,
+    )
+
+
+def _cgns_patches(data: Any) -> list[tuple[str, Any]]:
+    import pyvista as pv
+
+    out: list[tuple[str, Any]] = []
+
+    def walk(block: Any) -> None:
+        if not isinstance(block, pv.MultiBlock):
+            return
+        for i in range(block.n_blocks):
+            name = block.get_block_name(i)
+            child = block[i]
+            if name == "Patches" and isinstance(child, pv.MultiBlock):
+                out.extend(flatten_blocks(child))
+            else:
+                walk(child)
+
+    walk(data)
+    return out
+
+
+def read_ensight(
+    path: str | os.PathLike[str],
+    *,
+    time: str | float = "latest",
+    patches: Sequence[str] | None = None,
+    rho_inf: float | None = None,
+    pressure_field: str | None = None,
+    operating_pressure: float | None = None,
+) -> Surface:
+    """An EnSight Gold case (``.case``/``.encas``): every part is a patch, at ``time``."""
+    import pyvista as pv
+
+    p = check_file(path)
+    try:
+        with _vtk_errors_to_exceptions():
+            reader = pv.EnSightReader(str(p))
+            times = list(reader.time_values)
+            t = choose_time(times, time, str(p)) if times else None
+            if t is not None:
+                reader.set_active_time_value(t)
+            data = reader.read()
+    except ValueError:
+        raise
+    except Exception as exc:
+        raise FormatError(p, f"the EnSight reader failed ({exc})") from exc
+    blocks = flatten_blocks(data)
+    kind, offset, meta = _generic_kind(operating_pressure)
+    meta["times"] = times
+    src = SourceInfo(p, "ensight", t, None, meta)
+    return surface_from_blocks(
+        blocks,
+        source=src,
+        pressure_field=pressure_field,
+        factor=1.0 if rho_inf is None else float(rho_inf),
+        pressure_kind="gauge" if rho_inf is not None else kind,
+        pressure_offset=offset,
+        patches=patches,
+    )
+
+
+def read_tecplot(
+    path: str | os.PathLike[str],
+    *,
+    time: str | float = "latest",
+    patches: Sequence[str] | None = None,
+    rho_inf: float | None = None,
+    pressure_field: str | None = None,
+    operating_pressure: float | None = None,
+) -> Surface:
+    """A Tecplot ASCII file (``TITLE``/``VARIABLES``/``ZONE``): every zone is a patch.
+
+    Binary ``.plt`` is not readable by VTK: export Tecplot ASCII instead.
+    """
+    import pyvista as pv
+
+    p = check_file(path)
+    head = p.open("rb").read(8)
+    if head.startswith(b"#!TDV"):
+        raise FormatError(
+            p, "binary Tecplot (.plt) cannot be read", hint="export Tecplot ASCII from the solver"
+        )
+    try:
+        with _vtk_errors_to_exceptions():
+            reader = pv.TecplotReader(str(p))
+            reader.enable_all_data_arrays() if hasattr(reader, "enable_all_data_arrays") else None
+            data = reader.read()
+    except Exception as exc:
+        raise FormatError(p, f"the Tecplot reader failed ({exc})") from exc
+    blocks = flatten_blocks(data)
+    if not blocks:
+        raise FormatError(p, "no zone with cells found", hint="is the file complete?")
+    kind, offset, meta = _generic_kind(operating_pressure)
+    src = SourceInfo(p, "tecplot", None, None, meta)
+    return surface_from_blocks(
+        blocks,
+        source=src,
+        pressure_field=pressure_field,
+        factor=1.0 if rho_inf is None else float(rho_inf),
+        pressure_kind="gauge" if rho_inf is not None else kind,
+        pressure_offset=offset,
+        patches=patches,
+    )

@@ -233,6 +233,8 @@ def detect_format(path: str | os.PathLike[str]) -> str:
         raise FileNotFoundError(msg)
     if p.is_dir():
         fmt = _detect_dir(p)
+    elif p.suffix == ".foam":  # the usual empty marker file of a case
+        fmt = "openfoam"
     elif p.stat().st_size == 0:
         from ..errors import FormatError
 

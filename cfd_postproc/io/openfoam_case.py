@@ -13,6 +13,9 @@ OpenFOAM reader (``pyvista.OpenFOAMReader`` / ``POpenFOAMReader``).
   (compressible solvers) and p/ρ [0 2 -2 0 0 0 0] for incompressible solvers,
   which needs ``rho_inf`` and gives gauge pressure (relative to the solver's
   arbitrary level).
+* VTK's reader stores points and fields in single precision (relative
+  rounding about 6e-8): forces integrated from them match OpenFOAM's own to
+  about 1e-7, well inside engineering needs, but not bit for bit.
 * Faces keep OpenFOAM's orientation: boundary-face area vectors point out of
   the domain, i.e. out of the fluid into the body; centres and areas are
   recomputed from the points the way OpenFOAM does.

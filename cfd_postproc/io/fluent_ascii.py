@@ -88,8 +88,8 @@ def read_ascii_table(
             raise MissingFieldError(
                 f"{p}: no column(s) {', '.join(map(repr, missing))}; columns: {', '.join(names)}"
             )
-        use = [names.index(c) for c in columns]
-    kw: dict = {"header": 0, "names": names, "usecols": use}
+        use = list(columns)
+    kw: dict = {"header": None, "skiprows": 1, "names": names}
     try:
         if sep == ",":
             df = pd.read_csv(p, engine="pyarrow", **kw)
@@ -100,7 +100,9 @@ def read_ascii_table(
     if len(df) == 0:
         raise FormatError(p, "the header has no data rows after it", line=1,
                           hint="re-export with the wall zones selected")
-    bad_dtype = [c for c in df.columns if not np.issubdtype(df[c].dtype, np.number)]
+    if use is not None:  # (pyarrow's include_columns mishandles these names: select after)
+        df = df[use]
+    bad_dtype = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
     if bad_dtype or df.isna().to_numpy().any():
         raise _diagnose(p, len(names), sep, None)
     return df

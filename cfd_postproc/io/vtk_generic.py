@@ -403,7 +403,8 @@ def read_tecplot(
     import pyvista as pv
 
     p = check_file(path)
-    head = p.open("rb").read(8)
+    with p.open("rb") as fh:
+        head = fh.read(8)
     if head.startswith(b"#!TDV"):
         raise FormatError(
             p, "binary Tecplot (.plt) cannot be read", hint="export Tecplot ASCII from the solver"

@@ -69,7 +69,8 @@ def _data_file(cas: Path) -> Path:
 
 def read_cff_zones(path: str | os.PathLike[str]) -> dict[str, Any]:
     """Zones and settings of a ``.cas.h5``: ``zones`` {name: (type, first id, last id)},
-    ``settings`` (operating pressure, reference depth, dimension, origin)."""
+    ``settings`` (operating pressure, reference depth, dimension, origin).
+    """
     h5py = _h5()
     p = check_file(path)
     try:

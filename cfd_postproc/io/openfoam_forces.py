@@ -360,7 +360,7 @@ def _merge(parts: list[tuple[NDArray, NDArray]]) -> tuple[NDArray, NDArray]:
 
 
 def _vectors(table: _Table, kind: str) -> dict[str, NDArray]:
-    """part -> (n, 3) for 'force' or 'moment' from one table."""
+    """Part -> (n, 3) for 'force' or 'moment' from one table."""
     cols = table.columns
     out: dict[str, NDArray] = {}
     for part in _PARTS:

@@ -26,7 +26,6 @@ from __future__ import annotations
 
 import os
 from collections.abc import Sequence
-from pathlib import Path
 from typing import Any
 
 import numpy as np
@@ -67,7 +66,8 @@ def flatten_blocks(data: Any, prefix: str = "") -> list[tuple[str, Any]]:
 
 def _polys(mesh: Any) -> tuple[NDArray, NDArray, NDArray, NDArray, Any]:
     """Polygons of a dataset: points, offsets, connectivity, source cell of each
-    polygon (to take cell data from) and the PolyData the points belong to."""
+    polygon (to take cell data from) and the PolyData the points belong to.
+    """
     import pyvista as pv
     from vtkmodules.util.numpy_support import vtk_to_numpy
 

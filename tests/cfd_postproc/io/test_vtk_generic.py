@@ -3,8 +3,8 @@ from __future__ import annotations
 import re
 
 import numpy as np
-import pyvista as pv
 import pytest
+import pyvista as pv
 
 from cfd_postproc.errors import FormatError, MissingFieldError, UnknownPatchError
 from cfd_postproc.io import detect_format, read_surface

@@ -243,7 +243,6 @@ def read_vtk(
     import pyvista as pv
 
     p = check_file(path)
-    where = str(p)
     try:
         with _vtk_errors_to_exceptions():
             data = pv.read(p)

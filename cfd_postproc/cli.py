@@ -30,7 +30,7 @@ from .errors import CfdPostprocError
 __all__ = ["cli", "main"]
 
 FORMATS = ["auto", "openfoam", "openfoam-surface", "openfoam-raw", "fluent-cff", "fluent-ascii",
-           "cgns", "ensight", "vtk"]
+           "cgns", "ensight", "tecplot", "vtk"]
 
 
 def _handle_errors(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -236,7 +236,7 @@ def profiles(paths, fmt, patches, roll_deg, nose, nose_axis, up_axis, d_m, mach,
     patch_list = [p.strip() for p in patches.split(",")] if patches else None
     found = []
     for path in paths:
-        if io.detect_format(path) in io.PROFILE_FORMATS:
+        if io.format_info(io.detect_format(path)).kind == "profiles":
             for prof in io.read_profiles(path):
                 if prof.points is not None and prof.side == "unknown":
                     found.extend(split_upper_lower(prof, axes=axes, nose_m=nose_m, roll_rad=roll))

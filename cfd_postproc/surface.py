@@ -540,7 +540,9 @@ class Surface:
     def to_pyvista(self):
         """The surface as a :class:`pyvista.PolyData` (cell data ``p``, ``patch_id``).
 
-        Needs connectivity.  Point pressure goes to point data ``p``.
+        Needs connectivity.  Point pressure goes to point data ``p``; the patch
+        names go to the field array ``patch_names``, so that the ``vtk`` reader
+        gives the same patches back.
         """
         import pyvista as pv
 
@@ -555,6 +557,7 @@ class Surface:
         else:
             mesh.point_data["p"] = self.pressure
         mesh.cell_data["patch_id"] = self.patch_ids
+        mesh.field_data["patch_names"] = np.array(self.patch_names)
         return mesh
 
     def __repr__(self) -> str:

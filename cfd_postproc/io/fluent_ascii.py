@@ -169,7 +169,8 @@ def read_ascii(
     if len(coord_cols) < dim:
         raise MissingFieldError(f"{p}: coordinate columns {_COORD[:dim]} expected")
     shear_cols = [c for c in _SHEAR[:dim] if c in names]
-    want = coord_cols + area_cols + [pressure_field] + (shear_cols if len(shear_cols) == dim else [])
+    shear = shear_cols if len(shear_cols) == dim else []
+    want = coord_cols + area_cols + [pressure_field] + shear
     df = read_ascii_table(p, want)
     n = len(df)
     centres = np.zeros((n, 3))

@@ -141,7 +141,7 @@ class ForceHistory:
         return self._sample(k)
 
     def to_dataframe(self) -> pd.DataFrame:
-        """One row per time: ``time``, ``force_x`` ..., ``force_pressure_x`` ..., ``moment_x`` ..."""
+        """One row per time: ``time``, ``force_x`` ..., ``force_pressure_x``, ``moment_x`` ..."""
         cols: dict[str, NDArray] = {"time": self.time}
         for name in (
             "force",

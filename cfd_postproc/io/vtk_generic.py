@@ -224,6 +224,23 @@ def _generic_kind(operating_pressure: float | None) -> tuple[str, float, dict]:
     )
 
 
+def _split_by_patch_id(mesh: Any, path: os.PathLike[str]) -> list[tuple[str, Any]] | None:
+    """Patches of a single dataset written by :meth:`Surface.to_pyvista`.
+
+    That writer stores the patch of each cell in the cell array ``patch_id`` and
+    the names in the field array ``patch_names``; without both, None.
+    """
+    if "patch_id" not in mesh.cell_data or "patch_names" not in mesh.field_data:
+        return None
+    ids = np.asarray(mesh.cell_data["patch_id"]).astype(np.int64)
+    names = [str(n) for n in np.asarray(mesh.field_data["patch_names"]).tolist()]
+    if ids.size and (ids.min() < 0 or ids.max() >= len(names)):
+        raise FormatError(path, f"cell array 'patch_id' refers to patch {int(ids.max())} but "
+                          f"field 'patch_names' lists {len(names)} names")
+    return [(name, mesh.extract_cells(np.flatnonzero(ids == k)))
+            for k, name in enumerate(names) if (ids == k).any()]
+
+
 def read_vtk(
     path: str | os.PathLike[str],
     *,
@@ -251,6 +268,8 @@ def read_vtk(
     blocks = flatten_blocks(data, p.name.split(".")[0])
     if not blocks:
         raise FormatError(p, "the file holds no cells", hint="is it a complete export?")
+    if len(blocks) == 1:
+        blocks = _split_by_patch_id(blocks[0][1], p) or blocks
     kind, offset, meta = _generic_kind(operating_pressure)
     factor = 1.0
     if rho_inf is not None:

@@ -134,7 +134,7 @@ def raw_with_areas(tmp_path):
     c = np.array([[1, .5, .5], [0, .5, .5], [.5, 1, .5], [.5, 0, .5], [.5, .5, 1], [.5, .5, 0]])
     n = np.array([[-1, 0, 0], [1, 0, 0], [0, -1, 0], [0, 1, 0], [0, 0, -1], [0, 0, 1]], float)
     p = 10 + c[:, 0]
-    rows = "\n".join(" ".join(f"{v:.9g}" for v in (*ci, *ni, pi)) for ci, ni, pi in zip(c, n, p))
+    rows = "\n".join(" ".join(f"{v:.9g}" for v in (*ci, *ni, pi)) for ci, ni, pi in zip(c, n, p, strict=True))
     f = tmp_path / "postProcessing" / "walls" / "1" / "p_box.raw"
     f.parent.mkdir(parents=True)
     f.write_text("# p  FACE_DATA 6\n# x  y  z  area_x  area_y  area_z  p\n" + rows + "\n")

@@ -75,37 +75,64 @@ def _diagnose(p: Path, ncols: int, sep: str, exc: Exception | None) -> FormatErr
     return FormatError(p, f"the table does not parse ({exc})")
 
 
+def _read_columns(
+    p: Path, names: list[str], sep: str, use: list[str], *, check_values: bool
+) -> dict[str, np.ndarray]:
+    """The wanted columns as float64 arrays.
+
+    Comma-separated files go through pyarrow's multi-threaded CSV reader
+    directly (the stripped header names given as column names, so that column
+    selection works on Fluent's padded names); others through pandas' C engine.
+    """
+    try:
+        if sep == ",":
+            import pyarrow.csv as pacsv
+            import pyarrow.types as patypes
+
+            table = pacsv.read_csv(
+                p,
+                read_options=pacsv.ReadOptions(column_names=names, skip_rows=1),
+                convert_options=pacsv.ConvertOptions(include_columns=use),
+            )
+            n_rows = table.num_rows
+            cols = {}
+            for c in use:
+                col = table.column(c)
+                if not (patypes.is_integer(col.type) or patypes.is_floating(col.type)):
+                    raise _diagnose(p, len(names), sep, None)
+                cols[c] = col.to_numpy().astype(np.float64, copy=False)
+        else:
+            df = pd.read_csv(p, sep=sep, engine="c", header=None, skiprows=1, names=names,
+                             usecols=use)
+            n_rows = len(df)
+            if any(not pd.api.types.is_numeric_dtype(df[c]) for c in use):
+                raise _diagnose(p, len(names), sep, None)
+            cols = {c: df[c].to_numpy(dtype=np.float64) for c in use}
+    except FormatError:
+        raise
+    except Exception as exc:  # pyarrow/C parser errors: find the line
+        raise _diagnose(p, len(names), sep, exc) from exc
+    if n_rows == 0:
+        raise FormatError(p, "the header has no data rows after it", line=1,
+                          hint="re-export with the wall zones selected")
+    if check_values and any(not np.isfinite(v).all() for v in cols.values()):
+        raise _diagnose(p, len(names), sep, None)
+    return cols
+
+
 def read_ascii_table(
     path: str | os.PathLike[str], columns: Sequence[str] | None = None
 ) -> pd.DataFrame:
     """The export as a DataFrame with stripped column names (``columns`` to keep only some)."""
     p = check_file(path)
     names, sep = _header(p)
-    use = None
-    if columns is not None:
-        missing = [c for c in columns if c not in names]
-        if missing:
-            raise MissingFieldError(
-                f"{p}: no column(s) {', '.join(map(repr, missing))}; columns: {', '.join(names)}"
-            )
-        use = list(columns)
-    kw: dict = {"header": None, "skiprows": 1, "names": names}
-    try:
-        if sep == ",":
-            df = pd.read_csv(p, engine="pyarrow", **kw)
-        else:
-            df = pd.read_csv(p, sep=sep, engine="c", **kw)
-    except Exception as exc:  # pyarrow/C parser errors: find the line
-        raise _diagnose(p, len(names), sep, exc) from exc
-    if len(df) == 0:
-        raise FormatError(p, "the header has no data rows after it", line=1,
-                          hint="re-export with the wall zones selected")
-    if use is not None:  # (pyarrow's include_columns mishandles these names: select after)
-        df = df[use]
-    bad_dtype = [c for c in df.columns if not pd.api.types.is_numeric_dtype(df[c])]
-    if bad_dtype or df.isna().to_numpy().any():
-        raise _diagnose(p, len(names), sep, None)
-    return df
+    use = list(names) if columns is None else list(columns)
+    missing = [c for c in use if c not in names]
+    if missing:
+        raise MissingFieldError(
+            f"{p}: no column(s) {', '.join(map(repr, missing))}; columns: {', '.join(names)}"
+        )
+    return pd.DataFrame(_read_columns(p, names, sep, use, check_values=True))
 
 
 def read_ascii(
@@ -171,16 +198,19 @@ def read_ascii(
     shear_cols = [c for c in _SHEAR[:dim] if c in names]
     shear = shear_cols if len(shear_cols) == dim else []
     want = coord_cols + area_cols + [pressure_field] + shear
-    df = read_ascii_table(p, want)
-    n = len(df)
+    # non-finite values are diagnosed line by line (not just flagged by the Surface)
+    cols = _read_columns(p, names, _header(p)[1], want, check_values=True)
+    n = len(cols[pressure_field])
     centres = np.zeros((n, 3))
     areas = np.zeros((n, 3))
-    centres[:, :dim] = df[coord_cols].to_numpy(dtype=np.float64)
-    areas[:, :dim] = df[area_cols].to_numpy(dtype=np.float64)
+    for k in range(dim):
+        centres[:, k] = cols[coord_cols[k]]
+        areas[:, k] = cols[area_cols[k]]
     shear = None
     if len(shear_cols) == dim:
         shear = np.zeros((n, 3))
-        shear[:, :dim] = df[shear_cols].to_numpy(dtype=np.float64)
+        for k in range(dim):
+            shear[:, k] = cols[shear_cols[k]]
     absolute = pressure_field == "absolute-pressure"
     kind = "absolute" if absolute else "gauge"
     offset = 0.0 if absolute or operating_pressure is None else float(operating_pressure)
@@ -195,7 +225,7 @@ def read_ascii(
         meta["depth_note"] = "2-D export: face areas as Fluent wrote them (per unit depth)"
     src = SourceInfo(p, "fluent-ascii", None, "ANSYS Fluent", meta)
     return Surface.from_face_vectors(
-        centres, areas, df[pressure_field].to_numpy(dtype=np.float64),
+        centres, areas, cols[pressure_field],
         patch_names=(patch,), pressure_kind=kind, pressure_offset=offset,  # type: ignore[arg-type]
         wall_shear=shear, source=src,
     )

@@ -15,7 +15,12 @@ subclasses under its own heading)::
     │   ├── CalibrationError (RuntimeError)
     │   ├── TriangulationError (ValueError)
     │   ├── RecordingError (ValueError)
+    │   │   ├── RecordingHeaderError (+InputFileError)   .cih/.cihx/image that does not parse
+    │   │   ├── TruncatedRecordingError (+InputFileError) data shorter/longer than the header says
+    │   │   ├── FrameIndexError (IndexError)              frame outside the recording
+    │   │   └── RecordingMismatchError                    two cameras that do not pair
     │   ├── LayoutError (ValueError)
+    │   ├── PoseError (ValueError)                rigid-body fit input that cannot give a pose
     │   └── TrackingError (RuntimeError)
     ├── IdentificationError (ValueError)     free-oscillation fits
     │   └── FitConvergenceError (RuntimeError)
@@ -40,15 +45,20 @@ __all__ = [
     "ConfigError",
     "DatabaseError",
     "FitConvergenceError",
+    "FrameIndexError",
     "IdentificationError",
     "IngestError",
     "InputFileError",
     "LayoutError",
+    "PoseError",
     "RecordingError",
+    "RecordingHeaderError",
+    "RecordingMismatchError",
     "RegressionFailure",
     "SchemaError",
     "StereoError",
     "TrackingError",
+    "TruncatedRecordingError",
     "TriangulationError",
     "UnknownRefError",
     "VocabularyError",
@@ -124,8 +134,33 @@ class RecordingError(StereoError, ValueError):
     """A recording that cannot be read or paired."""
 
 
+class RecordingHeaderError(RecordingError, InputFileError):
+    """A recording header (``.cih``, ``.cihx``) or image file that does not parse.
+
+    Raised for a file that is not a header at all, a field that is missing or
+    ill-typed, or a pixel format that is not supported; the message names the
+    file, the line or field and what was expected.
+    """
+
+
+class TruncatedRecordingError(RecordingError, InputFileError):
+    """A data file whose size does not match the frame count and size of its header."""
+
+
+class FrameIndexError(RecordingError, IndexError):
+    """A frame index or range outside the recording."""
+
+
+class RecordingMismatchError(RecordingError):
+    """Two camera recordings that cannot be paired (frame size, count or rate differ)."""
+
+
 class LayoutError(StereoError, ValueError):
     """A marker layout that cannot be used."""
+
+
+class PoseError(StereoError, ValueError):
+    """Input of the rigid-body (pose) fit that cannot give a pose (shapes, settings)."""
 
 
 class TrackingError(StereoError, RuntimeError):

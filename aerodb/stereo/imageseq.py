@@ -70,25 +70,44 @@ def _as_native(a: NDArray, path: Path) -> NDArray:
     return a
 
 
+def _needs_codec(exc: Exception) -> bool:
+    """Tell whether tifffile failed for want of the optional imagecodecs package."""
+    return isinstance(exc, ValueError) and "imagecodecs" in str(exc)
+
+
+def _pillow_pages(path: Path, start: int, stop: int) -> NDArray:
+    """Pages ``[start, stop)`` of an image file decoded by Pillow (LZW TIFF, PNG)."""
+    frames = []
+    with Image.open(path) as im:
+        for i in range(start, stop):
+            im.seek(i)
+            im.load()
+            arr = np.asarray(im)
+            if im.mode == "I":  # some 16-bit readers give int32
+                if arr.size and (arr.min() < 0 or arr.max() > 65535):
+                    raise RecordingHeaderError(path, "32-bit pixel values do not fit uint16")
+                arr = arr.astype(np.uint16)
+            frames.append(arr)
+    return np.stack(frames)
+
+
 def _read_image(path: Path) -> tuple[NDArray, int]:
     """One grey-level frame and its stored bits per pixel."""
     ext = path.suffix.lower()
     try:
+        data = None
         if ext in (".tif", ".tiff"):
             with tifffile.TiffFile(path) as tif:
-                page = tif.pages.first
-                bits = int(page.bitspersample)
-                data = tif.asarray()
-        else:
-            with Image.open(path) as im:
-                im.load()
-                if im.mode == "I":  # some 16-bit PNG readers give int32
-                    arr = np.asarray(im)
-                    if arr.min() < 0 or arr.max() > 65535:
-                        raise RecordingHeaderError(path, "32-bit PNG values do not fit uint16")
-                    data = arr.astype(np.uint16)
-                else:
-                    data = np.asarray(im)
+                bits = int(tif.pages.first.bitspersample)
+                try:
+                    data = tif.asarray()
+                except ValueError as exc:
+                    # LZW (OpenCV's, ImageJ's default) without imagecodecs: Pillow decodes it
+                    if not _needs_codec(exc) or len(tif.pages) != 1:
+                        raise
+        if data is None:
+            data = _pillow_pages(path, 0, 1)[0]
+            if ext not in (".tif", ".tiff"):
                 bits = 8 * data.dtype.itemsize
     except RecordingHeaderError:
         raise
@@ -294,6 +313,7 @@ class MultiPageTiff(Recording):
         self._tif: tifffile.TiffFile | None = None
         self._mm: np.memmap | None = None
         self._mappable: bool | None = None
+        self._pillow = False
         meta: dict[str, Any] = {}
         try:
             with tifffile.TiffFile(p) as tif:
@@ -370,14 +390,25 @@ class MultiPageTiff(Recording):
         if self._mm is not None:
             out = np.asarray(self._mm[start:stop])
             return _as_native(out, self.path)
-        if self._tif is None:
-            self._tif = tifffile.TiffFile(self.path)
-        data = self._tif.asarray(key=range(start, stop), series=self._series)
+        if self._pillow:
+            data = _pillow_pages(self.path, start, stop)
+        else:
+            if self._tif is None:
+                self._tif = tifffile.TiffFile(self.path)
+            try:
+                data = self._tif.asarray(key=range(start, stop), series=self._series)
+            except ValueError as exc:
+                # LZW without the optional imagecodecs package: Pillow decodes it
+                if not _needs_codec(exc) or self._series != 0:
+                    raise
+                self._pillow = True
+                data = _pillow_pages(self.path, start, stop)
         return _as_native(data.reshape(stop - start, *self.frame_shape), self.path)
 
     def _close(self) -> None:
-        if self._tif is not None:
-            self._tif.close()
+        tif = getattr(self, "_tif", None)
+        if tif is not None:
+            tif.close()
         super()._close()
 
 

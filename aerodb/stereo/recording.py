@@ -326,6 +326,12 @@ class Recording(ABC):
     def __exit__(self, *exc: object) -> None:
         self.close()
 
+    def __del__(self) -> None:
+        try:
+            self._close()
+        except Exception:  # at interpreter shutdown there may be nothing left to release
+            pass
+
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         for key in self._transient:

@@ -311,7 +311,7 @@ class MultiPageTiff(Recording):
         p = Path(path)
         self._series = int(series)
         self._tif: tifffile.TiffFile | None = None
-        self._mm: np.memmap | None = None
+        self._mm: NDArray | None = None  # a numpy.memmap when the pages are contiguous
         self._mappable: bool | None = None
         self._pillow = False
         meta: dict[str, Any] = {}

@@ -37,7 +37,9 @@ by range from a memory map.  It also imports numba (JIT compilation on first
 use, a heavy dependency for worker processes), warns on any recording that is
 not 12-bit effective (an error under our ``filterwarnings = error``), reports
 the ``.cihx`` shutter denominator as seconds, reads neither ``Start Frame``
-nor ``Save Step`` from a ``.cihx``, and writes only 8/16-bit ``.cih``.
+nor ``Save Step`` from a ``.cihx``, and writes only 8/16-bit ``.cih``.  Our
+numpy unpacking runs at about 0.85× the speed of pyMRAW's parallel numba kernel
+on 1024 × 1024 frames (``bench/bench_mraw_read.py``).
 """
 
 from __future__ import annotations
@@ -504,15 +506,20 @@ def unpack_12bit(packed: ArrayLike, shape: tuple[int, ...] | None = None) -> NDA
     ndarray of uint16
         ``p0 = b0 << 4 | b1 >> 4`` and ``p1 = (b1 & 0xF) << 8 | b2``, values 0 … 4095.
     """
-    b = np.asarray(packed, dtype=np.uint8).reshape(-1, 3)
-    out = np.empty((b.shape[0], 2), dtype=np.uint16)
-    mid = b[:, 1].astype(np.uint16)
-    np.left_shift(b[:, 0], 4, out=out[:, 0], dtype=np.uint16)
-    out[:, 0] |= mid >> 4
-    np.bitwise_and(mid, 0x0F, out=out[:, 1])
-    out[:, 1] <<= 8
-    out[:, 1] |= b[:, 2]
-    return out.reshape(-1) if shape is None else out.reshape(shape)
+    raw = np.ascontiguousarray(packed, dtype=np.uint8).reshape(-1)
+    if raw.size % 3:
+        raise ValueError(f"12-bit packed data must be a multiple of 3 bytes, got {raw.size}")
+    m = raw.size // 3
+    out = np.empty(2 * m, dtype=np.uint16)
+    if m:
+        # Each 3-byte group read twice as a big-endian uint16 (bytes 0-1 and 1-2):
+        # p0 = (b0 b1) >> 4 and p1 = (b1 b2) & 0xFFF: one strided pass per output
+        # pixel, no byte planes (bench/bench_mraw_read.py times it against pyMRAW).
+        first = np.ndarray((m,), dtype=">u2", buffer=raw, offset=0, strides=(3,))
+        second = np.ndarray((m,), dtype=">u2", buffer=raw, offset=1, strides=(3,))
+        np.right_shift(first, 4, out=out[0::2])
+        np.bitwise_and(second, 0x0FFF, out=out[1::2])
+    return out if shape is None else out.reshape(shape)
 
 
 def pack_12bit(pixels: ArrayLike) -> NDArray[np.uint8]:

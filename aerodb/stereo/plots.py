@@ -130,8 +130,8 @@ def plot_euler_angles(
     table = check_attitude_table(table)
     fig, ax = _axes(ax)
     t, tlabel = _time(table)
-    names = (("roll", "roll φ"),) if roll else ()
-    names += (("pitch", "pitch θ"), ("yaw", "yaw ψ"))
+    names = [("roll", "roll φ")] if roll else []
+    names += [("pitch", "pitch θ"), ("yaw", "yaw ψ")]
     for key, label in names:
         ax.plot(
             t, table[f"{key}_deg"].to_numpy(dtype=float), lw=0.8, color=_COLOURS[key], label=label

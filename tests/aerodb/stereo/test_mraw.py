@@ -232,6 +232,9 @@ def test_pack_unpack_12bit_inverse(rng: np.random.Generator) -> None:
         pack_12bit([0, 4096])
     with pytest.raises(ValueError, match="even number"):
         pack_12bit([1, 2, 3])
+    with pytest.raises(ValueError, match="multiple of 3 bytes"):
+        unpack_12bit(np.zeros(4, np.uint8))
+    assert unpack_12bit(np.zeros(0, np.uint8)).size == 0
 
 
 @pytest.mark.parametrize(

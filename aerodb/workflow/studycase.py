@@ -1,0 +1,251 @@
+"""The whole case file of a study, ``cases/<name>/case.toml``, validated on load.
+
+The CFD tables (``name``, ``title``, ``[model]``, ``[flow]``, ``[[cfd]]``) are
+:mod:`cfd_postproc.case`'s; this module adds and validates the rest, and
+refuses any top-level key it does not know:
+
+``[miro]``
+    The free-rotation rig tests::
+
+        [miro]
+        flow = { mach = 2.0, p_pa = 51122.0, t_k = 166.7 }  # optional: the free stream
+                                                   # the tests are reduced with (default [flow])
+        model = "planar"                           # identification model (planar|epicyclic)
+
+        [[miro.tests]]
+        name = "test2"
+        markers = "dot"                            # dot | secchi (what was filmed)
+        calibration = "miro/calibration.json"      # stereo calibration file
+        layout = "miro/markers_dot.toml"           # marker layout in the body frame
+        cam1 = "miro/test2/cam1.cihx"              # the two recordings
+        cam2 = "miro/test2/cam2.cihx"
+        frames = [0, 4000]                         # optional frame range [a, b)
+        t_start_s = 0.02                           # optional identification window
+        t_end_s = 0.4
+
+    or, instead of recordings, a **synthetic** recording recipe (rendered by the
+    synthetic rig and labelled synthetic everywhere it appears)::
+
+        [miro.tests.synthetic]
+        frequency_hz = 29.86        # B / 2π of Eq 14
+        damping_per_s = -11.09      # A of Eq 13
+        amplitude_deg = 2.0
+        ...                         # see aerodb.workflow.miro for every key
+
+``[regression]``
+    ``references = ["reference/paper_table1.toml", ...]``: reference tables the
+    new values are checked against (``aerodb regress``), and shown in the report.
+
+``[report]``
+    ``baseline = "reference"`` (the configuration the differences are relative to).
+"""
+
+from __future__ import annotations
+
+import tomllib
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cfd_postproc.case import CfdCase, parse_case
+from cfd_postproc.errors import CaseFileError
+from cfd_postproc.flow import FreeStream
+
+from ..errors import ConfigError
+
+__all__ = ["MiroTest", "StudyCase", "load_study_case"]
+
+TOP_KEYS = {"name", "title", "model", "flow", "cfd", "miro", "regression", "report"}
+MIRO_KEYS = {"flow", "model", "tests"}
+TEST_KEYS = {"name", "markers", "calibration", "layout", "cam1", "cam2", "frames", "t_start_s",
+             "t_end_s", "model", "synthetic", "notes"}
+
+
+@dataclass(frozen=True)
+class MiroTest:
+    """One MiRo test: recordings (or a synthetic recipe) and how to reduce them.
+
+    Paths are absolute.  Exactly one of (``cam1``, ``cam2``) and ``synthetic``
+    is set.
+    """
+
+    name: str
+    markers: str
+    calibration: Path | None
+    layout: Path | None
+    cam1: Path | None
+    cam2: Path | None
+    frames: tuple[int, int] | None
+    t_start_s: float | None
+    t_end_s: float | None
+    model: str
+    synthetic: Mapping[str, Any] | None = None
+
+    @property
+    def is_synthetic(self) -> bool:
+        """Whether the recordings are rendered from a recipe (and so labelled)."""
+        return self.synthetic is not None
+
+
+@dataclass(frozen=True, eq=False)
+class StudyCase:
+    """A validated case: the CFD part, the MiRo tests, the regression references."""
+
+    path: Path
+    cfd: CfdCase
+    miro_tests: tuple[MiroTest, ...]
+    miro_flow: FreeStream
+    references: tuple[Path, ...]
+    baseline: str | None
+    raw: Mapping[str, Any] = field(repr=False, default_factory=dict)
+
+    @property
+    def name(self) -> str:
+        """Case name."""
+        return self.cfd.name
+
+    @property
+    def folder(self) -> Path:
+        """The case folder."""
+        return self.path.parent
+
+
+def _err(where: str, msg: str) -> ConfigError:
+    return ConfigError(f"{where}: {msg}")
+
+
+def _file(base: Path, value: Any, where: str, key: str) -> Path:
+    if not isinstance(value, str) or not value:
+        raise _err(where, f"key {key!r} must be a path string, got {value!r}")
+    p = (base / value).resolve()
+    if not p.exists():
+        raise _err(where, f"{key} = {value!r}: no such file or folder ({p})")
+    return p
+
+
+def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTest:
+    if not isinstance(data, Mapping):
+        raise _err(where, "expected a table")
+    unknown = sorted(set(data) - TEST_KEYS)
+    if unknown:
+        raise _err(where, f"unknown key(s) {', '.join(unknown)}; allowed: "
+                          f"{', '.join(sorted(TEST_KEYS))}")
+    if "name" not in data or not isinstance(data["name"], str) or not data["name"]:
+        raise _err(where, "missing key 'name' (a non-empty string)")
+    synthetic = data.get("synthetic")
+    has_cams = "cam1" in data or "cam2" in data
+    if synthetic is not None and has_cams:
+        raise _err(where, "give either recordings (cam1, cam2) or a [synthetic] recipe, not both")
+    if synthetic is None and not ("cam1" in data and "cam2" in data):
+        raise _err(where, "needs recordings 'cam1' and 'cam2', or a [synthetic] recipe")
+    if synthetic is not None and not isinstance(synthetic, Mapping):
+        raise _err(where, "'synthetic' must be a table")
+    markers = data.get("markers", "secchi")
+    if markers not in ("dot", "secchi"):
+        raise _err(where, f"key 'markers' must be 'dot' or 'secchi', got {markers!r}")
+    model = data.get("model", default_model)
+    if model not in ("planar", "epicyclic"):
+        raise _err(where, f"key 'model' must be 'planar' or 'epicyclic', got {model!r}")
+    frames = data.get("frames")
+    if frames is not None:
+        ok = (isinstance(frames, list) and len(frames) == 2
+              and all(isinstance(v, int) and not isinstance(v, bool) for v in frames)
+              and 0 <= frames[0] < frames[1])
+        if not ok:
+            raise _err(where, f"key 'frames' must be [a, b] with 0 <= a < b, got {frames!r}")
+        frames = (frames[0], frames[1])
+    times = {}
+    for key in ("t_start_s", "t_end_s"):
+        v = data.get(key)
+        if v is not None and (isinstance(v, bool) or not isinstance(v, int | float)):
+            raise _err(where, f"key {key!r} must be a number, got {v!r}")
+        times[key] = None if v is None else float(v)
+    if synthetic is None and "calibration" not in data:
+        raise _err(where, "recordings need a 'calibration' file")
+    if "layout" not in data:
+        raise _err(where, "missing key 'layout' (the marker layout file)")
+    return MiroTest(
+        name=data["name"],
+        markers=markers,
+        calibration=_file(base, data["calibration"], where, "calibration")
+        if "calibration" in data else None,
+        layout=_file(base, data["layout"], where, "layout"),
+        cam1=_file(base, data["cam1"], where, "cam1") if "cam1" in data else None,
+        cam2=_file(base, data["cam2"], where, "cam2") if "cam2" in data else None,
+        frames=frames,
+        t_start_s=times["t_start_s"],
+        t_end_s=times["t_end_s"],
+        model=model,
+        synthetic=dict(synthetic) if synthetic is not None else None,
+    )
+
+
+def load_study_case(path: str | Path) -> StudyCase:
+    """Read and validate a case file (``case.toml`` or its folder).
+
+    Raises
+    ------
+    ConfigError
+        A missing, unknown or ill-typed key, or a missing file; the message
+        names the file, the table and the key.
+    """
+    p = Path(path)
+    if p.is_dir():
+        p = p / "case.toml"
+    if not p.is_file():
+        raise ConfigError(f"{p}: no such case file")
+    p = p.resolve()
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"{p}: not valid TOML: {exc}") from exc
+    unknown = sorted(set(data) - TOP_KEYS)
+    if unknown:
+        raise ConfigError(f"{p}: unknown top-level key(s) {', '.join(unknown)}; allowed: "
+                          f"{', '.join(sorted(TOP_KEYS))}")
+    try:
+        cfd = parse_case(data, path=p)
+    except CaseFileError as exc:
+        raise ConfigError(str(exc)) from exc
+    base = p.parent
+    miro = data.get("miro", {})
+    where = f"{p} [miro]"
+    if not isinstance(miro, Mapping):
+        raise _err(where, "expected a table")
+    bad = sorted(set(miro) - MIRO_KEYS)
+    if bad:
+        allowed = ", ".join(sorted(MIRO_KEYS))
+        raise _err(where, f"unknown key(s) {', '.join(bad)}; allowed: {allowed}")
+    miro_flow = cfd.flow
+    if "flow" in miro:
+        try:
+            miro_flow = FreeStream.from_mapping(miro["flow"], where=f"{where}.flow")
+        except CaseFileError as exc:
+            raise ConfigError(str(exc)) from exc
+    default_model = miro.get("model", "planar")
+    tests_data = miro.get("tests", [])
+    if not isinstance(tests_data, list):
+        raise _err(where, "'tests' must be an array of tables ([[miro.tests]])")
+    tests = tuple(_miro_test(t, f"{where} tests[{i}]", base, default_model)
+                  for i, t in enumerate(tests_data))
+    names = [t.name for t in tests]
+    if len(set(names)) != len(names):
+        raise _err(where, f"duplicate test names {names}")
+    if tests and cfd.model.iy_kg_m2 is None:
+        raise ConfigError(f"{p} [model]: missing key 'iy_kg_m2' (needed to reduce MiRo tests)")
+    reg = data.get("regression", {})
+    rwhere = f"{p} [regression]"
+    if not isinstance(reg, Mapping) or sorted(set(reg) - {"references"}):
+        raise _err(rwhere, "only the key 'references' (a list of files) is allowed")
+    refs = reg.get("references", [])
+    if not isinstance(refs, list):
+        raise _err(rwhere, "'references' must be a list of files")
+    references = tuple(_file(base, r, rwhere, "references") for r in refs)
+    report = data.get("report", {})
+    if not isinstance(report, Mapping) or sorted(set(report) - {"baseline"}):
+        raise _err(f"{p} [report]", "only the key 'baseline' is allowed")
+    baseline = report.get("baseline")
+    if baseline is not None and baseline not in [c.variant for c in cfd.configurations]:
+        raise _err(f"{p} [report]", f"baseline {baseline!r} is not a [[cfd]] variant")
+    return StudyCase(p, cfd, tests, miro_flow, references, baseline, data)

@@ -25,12 +25,12 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
-from types import MappingProxyType
 from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from ._frozen import FrozenDict
 from .errors import (
     InsufficientDataError,
     MissingConnectivityError,
@@ -82,12 +82,12 @@ class SourceInfo:
     format: str = "memory"
     time: float | None = None
     program: str | None = None
-    metadata: Mapping[str, Any] = field(default_factory=lambda: MappingProxyType({}))
+    metadata: Mapping[str, Any] = field(default_factory=lambda: FrozenDict({}))
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "path", os.fspath(self.path))
-        if not isinstance(self.metadata, MappingProxyType):
-            object.__setattr__(self, "metadata", MappingProxyType(dict(self.metadata)))
+        if not isinstance(self.metadata, FrozenDict):
+            object.__setattr__(self, "metadata", FrozenDict(dict(self.metadata)))
 
     def describe(self) -> str:
         """Short human-readable origin for error messages."""
@@ -532,13 +532,17 @@ class Surface:
             return self.pressure
         sizes = np.diff(self.offsets)
         face_of = np.repeat(np.arange(self.n_faces), sizes)
-        sums = np.bincount(face_of, weights=self.pressure[self.connectivity], minlength=self.n_faces)
+        sums = np.bincount(
+            face_of, weights=self.pressure[self.connectivity], minlength=self.n_faces
+        )
         return sums / sizes
 
     def to_pyvista(self):
         """The surface as a :class:`pyvista.PolyData` (cell data ``p``, ``patch_id``).
 
-        Needs connectivity.  Point pressure goes to point data ``p``.
+        Needs connectivity.  Point pressure goes to point data ``p``; the patch
+        names go to the field array ``patch_names``, so that the ``vtk`` reader
+        gives the same patches back.
         """
         import pyvista as pv
 
@@ -553,6 +557,7 @@ class Surface:
         else:
             mesh.point_data["p"] = self.pressure
         mesh.cell_data["patch_id"] = self.patch_ids
+        mesh.field_data["patch_names"] = np.array(self.patch_names)
         return mesh
 
     def __repr__(self) -> str:

@@ -4,13 +4,15 @@ Run as ``python -m tests.aerodb.db.crash_writer``.
 
 Ingests ``--n`` values of configuration ``--tag`` at version ``--version`` (value
 = version + i·1e-6), printing ``ready``, ``progress DONE TOTAL`` while it writes
-(sleeping ``--sleep`` seconds each time, so the parent can kill it mid-ingest),
-then ``committed ID``.  Exits 3 with ``busy MESSAGE`` on ConcurrentWriteError.
+(sleeping ``--sleep`` seconds each time, so the parent can kill it mid-ingest;
+with ``--hold FILE`` it holds the write lock at its first report until FILE
+exists), then ``committed ID``.  Exits 3 with ``busy MESSAGE`` on ConcurrentWriteError.
 """
 
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 
@@ -39,6 +41,7 @@ def main() -> None:
     ap.add_argument("--version", type=int, default=1)
     ap.add_argument("--sleep", type=float, default=0.0)
     ap.add_argument("--timeout", type=float, default=30.0)
+    ap.add_argument("--hold", default="")
     args = ap.parse_args()
     recs = records(args.n, args.tag, args.version)
     db = open_db(args.url, timeout_s=args.timeout)
@@ -47,6 +50,9 @@ def main() -> None:
     def progress(done: int, total: int) -> None:
         print(f"progress {done} {total}", flush=True)
         time.sleep(args.sleep)
+        deadline = time.monotonic() + 60.0
+        while args.hold and not os.path.exists(args.hold) and time.monotonic() < deadline:
+            time.sleep(0.01)
 
     try:
         res = ingest_records(db, recs, message=f"{args.tag} v{args.version}", progress=progress)

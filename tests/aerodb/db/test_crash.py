@@ -31,10 +31,18 @@ pytestmark = pytest.mark.slow
 
 
 def _spawn(
-    url: str, *, n: int, tag: str, version: int = 1, sleep: float = 0.0, timeout: float = 30.0
+    url: str,
+    *,
+    n: int,
+    tag: str,
+    version: int = 1,
+    sleep: float = 0.0,
+    timeout: float = 30.0,
+    hold: str = "",
 ):
     env = {**os.environ, "PYTHONPATH": str(REPO)}
-    args = {"url": url, "n": n, "tag": tag, "version": version, "sleep": sleep, "timeout": timeout}
+    args = {"url": url, "n": n, "tag": tag, "version": version, "sleep": sleep,
+            "timeout": timeout, "hold": hold}  # fmt: skip
     cmd = [sys.executable, "-m", "tests.aerodb.db.crash_writer"]
     for k, v in args.items():
         cmd += [f"--{k}", str(v)]
@@ -98,19 +106,24 @@ def test_sigkill_mid_ingest_leaves_the_previous_commit(db_url):
             assert dict(zip(df["mach"], df["value"], strict=True)) == _expected(n, tag, v)
 
 
-def _run_pair(
-    url: str, *, first_sleep: float, second_timeout: float, staggered: bool, version: int = 1
-):
-    a = _spawn(url, n=3000, tag="A", version=version, sleep=first_sleep)
+def _run_pair(url: str, *, second_timeout: float, hold: Path | None = None, version: int = 1):
+    """Writers A and B; with ``hold``, A keeps the write lock until B gave up or waited."""
+    a = _spawn(url, n=3000, tag="A", version=version, hold=str(hold or ""))
     assert a.stdout.readline().strip() == "ready"
-    if staggered:
+    if hold is not None:
         assert a.stdout.readline().startswith("progress")  # A now holds the write lock
     b = _spawn(url, n=2000, tag="B", version=version, timeout=second_timeout)
-    outs = []
-    for p in (a, b):
-        out, err = p.communicate(timeout=60)
-        outs.append((p.returncode, out, err))
-    return outs
+    out_b = None
+    if hold is not None:
+        assert b.stdout.readline().strip() == "ready"
+        if second_timeout < 5:
+            out_b = b.communicate(timeout=60)  # B gives up while A holds the lock
+        else:
+            time.sleep(0.5)  # B is waiting for the lock
+        hold.touch()
+    out_a, err_a = a.communicate(timeout=60)
+    out, err = out_b if out_b is not None else b.communicate(timeout=60)
+    return [(a.returncode, out_a, err_a), (b.returncode, out, err)]
 
 
 def _check_reported_commits(
@@ -130,16 +143,16 @@ def _check_reported_commits(
     return committed
 
 
-def test_second_writer_waits_then_commits(db):
-    outs = _run_pair(db.url, first_sleep=0.5, second_timeout=30.0, staggered=True)
+def test_second_writer_waits_then_commits(db, tmp_path):
+    outs = _run_pair(db.url, second_timeout=30.0, hold=tmp_path / "release")
     assert [code for code, _, _ in outs] == [0, 0], outs
     committed = _check_reported_commits(db.url, outs)
     with open_db(db.url) as fresh:
         assert [c.id for c in fresh.commits()] == committed  # A first, B on top of it
 
 
-def test_second_writer_times_out_with_a_clear_error(db):
-    outs = _run_pair(db.url, first_sleep=1.0, second_timeout=0.2, staggered=True)
+def test_second_writer_times_out_with_a_clear_error(db, tmp_path):
+    outs = _run_pair(db.url, second_timeout=0.2, hold=tmp_path / "release")
     (code_a, _, _), (code_b, out_b, _) = outs
     assert code_a == 0 and code_b == 3, outs
     assert "busy another writer holds the database" in out_b and "retry the write" in out_b
@@ -149,9 +162,7 @@ def test_second_writer_times_out_with_a_clear_error(db):
 def test_simultaneous_writers_never_lose_a_commit(db):
     before: dict = {}
     for version in (1, 2):
-        outs = _run_pair(
-            db.url, first_sleep=0.0, second_timeout=10.0, staggered=False, version=version
-        )
+        outs = _run_pair(db.url, second_timeout=10.0, version=version)
         assert all(code in (0, 3) for code, _, _ in outs) and any(
             code == 0 for code, _, _ in outs
         ), outs

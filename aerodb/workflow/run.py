@@ -1,0 +1,262 @@
+"""``aerodb run``: a case from its raw inputs to a database commit, a regression and a report.
+
+Steps (each cached by content: :mod:`aerodb.workflow.cache`):
+
+1. **cfd**: every configuration and angle integrated, CX0/CNα/Cmα fitted,
+   profiles cut, the cavity comparison (:func:`cfd_postproc.study.analyse_case`);
+2. **miro**: each MiRo test rendered (synthetic recipes only), tracked and
+   identified, then pooled (:mod:`aerodb.workflow.miro`);
+3. **database**: all results as one commit (:func:`aerodb.db.ingest.ingest_records`);
+   unchanged results add nothing and make no commit;
+4. **regression**: against the case's reference tables (``[regression]``);
+5. **report**: ``<out>/index.html`` (self-contained), ``figures/*.png|svg``,
+   ``summary.md``.
+
+Everything is validated before the database is opened for writing, so a
+broken input stops the run with a message naming the file and key and leaves
+the database untouched.
+"""
+
+from __future__ import annotations
+
+import json
+import platform
+import time
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from datetime import UTC, datetime
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from cfd_postproc.errors import CfdPostprocError
+from cfd_postproc.study import CaseAnalysis, analyse_case
+
+from .. import __version__
+from ..db.ingest import IngestResult, ingest_records
+from ..db.io.toml_tables import read_toml
+from ..db.regress import RegressionReport, regress
+from ..db.store import open_db
+from ..errors import AerodbError, WorkflowError
+from ..report.document import Report
+from .cache import StepCache, StepRecord, hash_inputs
+from .records import cfd_records
+from .report_cfd import add_cfd_sections
+from .studycase import StudyCase, load_study_case
+
+__all__ = ["StudyResult", "run_study"]
+
+
+@dataclass
+class StudyResult:
+    """What a run produced."""
+
+    case: StudyCase
+    cfd: CaseAnalysis | None
+    miro: Any | None
+    ingest: IngestResult
+    regressions: list[RegressionReport]
+    report: dict[str, Any]
+    steps: list[StepRecord] = field(default_factory=list)
+    timings: dict[str, float] = field(default_factory=dict)
+
+    @property
+    def passed(self) -> bool:
+        """Whether every regression passed (True when there are none)."""
+        return all(r.passed for r in self.regressions)
+
+    @property
+    def commit_id(self) -> str | None:
+        """The head commit after the run."""
+        return None if self.ingest.head is None else self.ingest.head.id
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON-ready summary (``aerodb run --json``)."""
+        return {
+            "case": self.case.name,
+            "commit": self.commit_id,
+            "new_commit": self.ingest.created,
+            "ingest": self.ingest.as_dict(),
+            "regression": [{"reference": r.reference, "passed": r.passed,
+                            "n_compared": r.n_compared, "n_failed": r.n_failed}
+                           for r in self.regressions],
+            "passed": self.passed,
+            "report": {k: str(v) for k, v in self.report.items() if k != "figures"},
+            "steps": [{"step": s.step, "computed": s.computed, "seconds": s.seconds}
+                      for s in self.steps],
+            "timings_s": self.timings,
+        }
+
+
+def _cfd_inputs(case: StudyCase) -> list[Path]:
+    paths: list[Path] = [case.path]
+    for cfg in case.cfd.configurations:
+        for run in cfg.runs:
+            paths += [p for p in (run.surface, *run.profiles) if p is not None]
+    return paths
+
+
+def _reference_columns(case: StudyCase) -> dict[str, dict[str, float]]:
+    """Table 1 style columns from reference tables that hold CX0/CNα/Cmα values."""
+    cols: dict[str, dict[str, float]] = {}
+    for path in case.references + tuple(_extra_references(case)):
+        try:
+            table = read_toml(path)
+        except AerodbError:
+            continue
+        for r in table.records:
+            key = {"CX0": "cx0", "CNα": "cn_alpha"}.get(r.coefficient)
+            if r.coefficient == "Cmα":
+                key = "cm_alpha_base" if r.moment_ref == "base" else "cm_alpha_cg"
+            if key is None or r.condition.alpha_rad is not None:
+                continue
+            label = f"{r.source.kind.replace('_', ' ')} {r.configuration.variant} ({path.stem})"
+            cols.setdefault(label, {})[key] = r.value_si
+    return cols
+
+
+def _extra_references(case: StudyCase) -> list[Path]:
+    """Reference tables in the case's reference/ folder that are not regression inputs."""
+    folder = case.folder / "reference"
+    if not folder.is_dir():
+        return []
+    return [p for p in sorted(folder.glob("*.toml")) if p not in case.references]
+
+
+def run_study(
+    case_path: str | Path,
+    *,
+    db_url: str,
+    out_dir: str | Path | None = None,
+    cache_dir: str | Path | None = None,
+    workers: int | None = None,
+    author: str | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> StudyResult:
+    """Run the whole study of a case (module docstring).
+
+    Parameters
+    ----------
+    case_path : path-like
+        ``cases/<name>`` or its ``case.toml``.
+    db_url : str
+        Database URL or SQLite path.
+    out_dir : path-like, optional
+        Report folder (default ``reports/<case name>``).
+    cache_dir : path-like, optional
+        Step cache (default ``<out_dir>/.cache``).
+    workers : int, optional
+        Processes for frame-by-frame work (default: the CPU count).
+    author : str, optional
+        Commit author.
+    progress : callable, optional
+        Called with a short text before each step.
+    """
+    say = progress or (lambda _msg: None)
+    timings: dict[str, float] = {}
+    t0 = time.perf_counter()
+    case = load_study_case(case_path)
+    out = Path(out_dir) if out_dir is not None else Path("reports") / case.name
+    cache = StepCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
+    timings["load"] = time.perf_counter() - t0
+
+    # 1. CFD ------------------------------------------------------------------------
+    analysis = None
+    if case.cfd.configurations:
+        say("cfd: integrating every configuration and angle")
+        t = time.perf_counter()
+        inputs = hash_inputs(_cfd_inputs(case))
+        params = {"cfd": case.raw.get("cfd"), "model": case.raw.get("model"),
+                  "flow": case.raw.get("flow"), "report": case.raw.get("report")}
+        try:
+            analysis = cache.get_or_compute(
+                "cfd", inputs, params,
+                lambda: analyse_case(case.cfd, baseline=case.baseline),
+            )
+        except CfdPostprocError as exc:
+            raise WorkflowError(f"{case.path}: CFD step: {exc}") from exc
+        timings["cfd"] = time.perf_counter() - t
+
+    # 2. MiRo -----------------------------------------------------------------------
+    miro = None
+    if case.miro_tests:
+        from .miro import run_miro
+
+        say("miro: tracking and identifying the MiRo tests")
+        t = time.perf_counter()
+        miro = run_miro(case, cache=cache, workers=workers, progress=say)
+        timings["miro"] = time.perf_counter() - t
+
+    # 3. database -------------------------------------------------------------------
+    say("database: one commit with every result")
+    t = time.perf_counter()
+    records = []
+    if analysis is not None:
+        records += cfd_records(analysis)
+    if miro is not None:
+        records += miro.records
+    if not records:
+        raise WorkflowError(f"{case.path}: the case produced no results to store")
+    with open_db(db_url, create=True) as db:
+        result = ingest_records(
+            db, records, message=f"aerodb run {case.name}: {len(records)} values", author=author,
+        )
+        timings["database"] = time.perf_counter() - t
+
+        # 4. regression -------------------------------------------------------------
+        t = time.perf_counter()
+        regressions = []
+        for ref in case.references:
+            say(f"regression: {ref.name}")
+            regressions.append(regress(db, ref))
+        timings["regression"] = time.perf_counter() - t
+
+    # 5. report ---------------------------------------------------------------------
+    say(f"report: {out}")
+    t = time.perf_counter()
+    timings["total_before_report"] = time.perf_counter() - t0
+    paths = _write_report(case, analysis, miro, result, regressions, cache.log, timings, out,
+                          db_url)
+    timings["report"] = time.perf_counter() - t
+    timings["total"] = time.perf_counter() - t0
+    return StudyResult(case, analysis, miro, result, regressions, paths, list(cache.log), timings)
+
+
+def _write_report(case, analysis, miro, ingest, regressions, steps, timings, out, db_url):
+    rep = Report(f"{case.cfd.title}")
+    head = ingest.head
+    rep.paragraph(
+        f"Case {case.name} ({case.path}); generated {datetime.now(UTC):%Y-%m-%d %H:%M UTC} by "
+        f"aerodb {__version__} on Python {platform.python_version()}. Database {db_url}: "
+        f"commit {head.id if head else '-'}"
+        + (" (new)" if ingest.created else " (unchanged inputs: no new commit)") + "."
+    )
+    if regressions:
+        rep.heading("Regression against the reference tables")
+        for r in regressions:
+            verdict = "PASS" if r.passed else "FAIL"
+            rep.verdict(r.passed, f"{verdict}: {Path(r.reference).name}: {r.n_compared} "
+                                  f"compared, {r.n_failed} failed")
+            cols = [c for c in ("status", "coefficient", "variant", "test_number", "reference",
+                                "value", "delta", "tolerance", "note") if c in r.table.columns]
+            rep.table(r.table[cols], f"Regression table ({Path(r.reference).name})", index=False)
+    if analysis is not None:
+        add_cfd_sections(rep, analysis, reference_columns=_reference_columns(case))
+    if miro is not None:
+        from .report_miro import add_miro_sections
+
+        add_miro_sections(rep, case, miro)
+    rep.heading("Provenance and steps")
+    rep.table(pd.DataFrame([{"step": s.step, "computed": s.computed, "seconds": round(s.seconds, 2),
+                             "key": s.key[:16]} for s in steps]),
+              "Workflow steps (computed, or taken from the content-addressed cache)", index=False)
+    rep.table(pd.DataFrame([{"step": k, "seconds": round(v, 2)} for k, v in timings.items()]),
+              "Timings", index=False)
+    rep.paragraph("Conventions: SI units; angles in degrees in this report; slopes per radian; "
+                  "CX positive rearward, CN towards positive α, Cm positive nose up; Cmq is "
+                  "Cmq+Cmα̇ with the ballistic normalisation q·d/V (a fixed-pivot rig measures "
+                  "the sum).", note=True)
+    paths = rep.write(out)
+    (out / "run.json").write_text(json.dumps({"timings_s": timings}, indent=2))
+    return paths

@@ -13,6 +13,11 @@ subclasses under its own heading)::
     ├── ConfigError (ValueError)            a TOML/JSON key missing, unknown or ill-typed
     ├── StereoError                          stereo pipeline
     │   ├── CalibrationError (RuntimeError)
+    │   │   ├── CornerDetectionError          a face or board whose corners are not found
+    │   │   ├── PicksError (ValueError)       picks outside the image / not matching the target
+    │   │   ├── DegenerateGeometryError (ValueError)  coplanar or too few points, bad views
+    │   │   ├── ImageSizeError (ValueError)   images of one camera with different sizes
+    │   │   └── CalibrationConvergenceError   the Levenberg–Marquardt fit did not converge
     │   ├── TriangulationError (ValueError)
     │   ├── RecordingError (ValueError)
     │   ├── LayoutError (ValueError)
@@ -36,14 +41,19 @@ from os import PathLike
 __all__ = [
     "AerodbError",
     "CalibrationError",
+    "CalibrationConvergenceError",
     "ConcurrentWriteError",
     "ConfigError",
+    "CornerDetectionError",
     "DatabaseError",
+    "DegenerateGeometryError",
     "FitConvergenceError",
     "IdentificationError",
+    "ImageSizeError",
     "IngestError",
     "InputFileError",
     "LayoutError",
+    "PicksError",
     "RecordingError",
     "RegressionFailure",
     "SchemaError",
@@ -114,6 +124,26 @@ class StereoError(AerodbError):
 
 class CalibrationError(StereoError, RuntimeError):
     """Calibration impossible or failed (degenerate points, no convergence...)."""
+
+
+class CornerDetectionError(CalibrationError):
+    """Checkerboard corners not found (a face of the cube, a planar board)."""
+
+
+class PicksError(CalibrationError, ValueError):
+    """Picked extreme corners outside the image or not matching the target's faces."""
+
+
+class DegenerateGeometryError(CalibrationError, ValueError):
+    """Points that cannot determine a camera: coplanar for the DLT, fewer than 6, ..."""
+
+
+class ImageSizeError(CalibrationError, ValueError):
+    """Calibration images of one camera that differ in size."""
+
+
+class CalibrationConvergenceError(CalibrationError):
+    """The Levenberg–Marquardt refinement did not converge."""
 
 
 class TriangulationError(StereoError, ValueError):

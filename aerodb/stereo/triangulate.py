@@ -1,0 +1,211 @@
+"""Triangulation of image points seen by two (or more) calibrated cameras.
+
+Two methods, both vectorised over any leading shape (markers × frames, ...):
+
+``"linear"`` — the paper's least squares (Eqs 9–11).  For each camera i the
+unknown point X and the scale factor s_i satisfy ``R_i·X + T_i = s_i·I_i⁻¹·U_i``
+(Eq 7); stacking the cameras gives ``H·[X, s_1, s_2] = −P`` (Eqs 9–10), solved
+in the least-squares sense (Eq 11).  Because every ``R_i`` is orthonormal the
+normal matrix ``HᵀH`` has the block ``n·I`` for X; eliminating X (Schur
+complement) leaves an n×n system in the s_i, solved in closed form for two
+cameras.  The residual of Eq 11 is the distance from X to the rays, so the
+solution is the midpoint of the common perpendicular of the two rays — the
+"midpoint method" — computed without forming H (2·10⁶ points would need
+0.5 GB for H alone).
+
+``"optimal"`` — the maximum-likelihood point under isotropic Gaussian pixel
+noise: Gauss–Newton on the sum of squared reprojection errors of all cameras,
+started from the linear solution (a few iterations; each is a batched 3×3
+solve).  The residuals are taken on the undistorted pixel coordinates
+(distortion removed once, before the fit), which for measurement lenses
+differs from the distorted-image ML point by far less than the noise.
+
+Image points with NaN (a marker not seen in a frame) give NaN points, not an
+error.  Distortion is removed with the camera's model before either method.
+Every result carries the reprojection residual per point and camera, measured
+in the observed (distorted) images: the quality flag of the point.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+
+from ..errors import TriangulationError
+from .camera import Camera
+
+__all__ = ["Triangulation", "TriangulationMethod", "triangulate"]
+
+TriangulationMethod = Literal["linear", "optimal"]
+
+
+@dataclass(frozen=True, eq=False)
+class Triangulation:
+    """Triangulated points and their quality.
+
+    Attributes
+    ----------
+    points : (..., 3) ndarray of float
+        World coordinates [m]; NaN where an image point was missing or the
+        rays were parallel.
+    reprojection_px : (..., n_cameras) ndarray of float
+        Distance [px] between each observed image point and the projection
+        of ``points`` into that camera.
+    residual_px : (...) ndarray of float
+        RMS of ``reprojection_px`` over the cameras [px].
+    method : str
+        ``"linear"`` or ``"optimal"``.
+    """
+
+    points: NDArray
+    reprojection_px: NDArray
+    residual_px: NDArray
+    method: str
+
+
+def _check(cameras: Sequence[Camera], uv: Sequence[ArrayLike]) -> list[NDArray]:
+    if len(cameras) < 2:
+        msg = f"triangulation needs at least 2 cameras, got {len(cameras)}"
+        raise TriangulationError(msg)
+    if len(uv) != len(cameras):
+        msg = f"got {len(uv)} arrays of image points for {len(cameras)} cameras; pass one per camera"
+        raise TriangulationError(msg)
+    arrs = [np.asarray(a, dtype=float) for a in uv]
+    shape = arrs[0].shape
+    for i, a in enumerate(arrs):
+        if a.ndim < 1 or a.shape[-1] != 2:
+            msg = f"image points of camera {i} must have shape (..., 2) (u, v) [px], got {a.shape}"
+            raise TriangulationError(msg)
+        if a.shape != shape:
+            msg = (
+                f"image points of camera {i} have shape {a.shape}, camera 0's {shape}: "
+                "pair the points (same markers, same frames) before triangulating"
+            )
+            raise TriangulationError(msg)
+    return arrs
+
+
+def _directions(cam: Camera, uv: NDArray) -> NDArray:
+    """World-frame ray directions ``R_iᵀ·I_i⁻¹·U_i`` (not normalised), (..., 3)."""
+    return cam.rays(uv)
+
+
+def _linear(cameras: Sequence[Camera], uv: list[NDArray]) -> NDArray:
+    n = len(cameras)
+    centres = [c.center for c in cameras]
+    dirs = [_directions(c, u) for c, u in zip(cameras, uv, strict=True)]
+    cbar = np.mean(centres, axis=0)
+    if n == 2:
+        a, b = dirs
+        ab = np.einsum("...k,...k->...", a, b)
+        aa = np.einsum("...k,...k->...", a, a)
+        bb = np.einsum("...k,...k->...", b, b)
+        ca = np.einsum("...k,k->...", a, centres[0] - cbar)
+        cb = np.einsum("...k,k->...", b, centres[1] - cbar)
+        # M s = r with M = [[aa/2 - aa, ab/2], [ab/2, bb/2 - bb]]
+        m11, m12, m22 = -0.5 * aa, 0.5 * ab, -0.5 * bb
+        det = m11 * m22 - m12 * m12
+        with np.errstate(divide="ignore", invalid="ignore"):
+            ok = np.abs(det) > 1e-12 * aa * bb
+            s1 = np.where(ok, (m22 * ca - m12 * cb) / det, np.nan)
+            s2 = np.where(ok, (m11 * cb - m12 * ca) / det, np.nan)
+        return 0.5 * (centres[0] + s1[..., None] * a + centres[1] + s2[..., None] * b)
+    D = np.stack(dirs, axis=-2)  # (..., n, 3)
+    G = np.einsum("...ik,...jk->...ij", D, D) / n
+    M = G - np.einsum("...ik,...ik->...i", D, D)[..., None] * np.eye(n) * 1.0
+    r = np.einsum("...ik,ik->...i", D, np.asarray(centres) - cbar)
+    with np.errstate(invalid="ignore"):
+        finite = np.all(np.isfinite(M), axis=(-2, -1))
+        Msafe = np.where(finite[..., None, None], M, -np.eye(n))
+        try:
+            s = np.linalg.solve(Msafe, r[..., None])[..., 0]
+        except np.linalg.LinAlgError:
+            s = np.full(r.shape, np.nan)
+        s[~finite] = np.nan
+    return np.mean(np.asarray(centres) + s[..., None] * D, axis=-2)
+
+
+def _optimal(
+    cameras: Sequence[Camera], uv: list[NDArray], X0: NDArray, iterations: int
+) -> NDArray:
+    # observations as undistorted pixels of each camera's distortion-free twin
+    obs = [c.undistort_pixels(u) if c.has_distortion else u for c, u in zip(cameras, uv, strict=True)]
+    X = X0.copy()
+    for _ in range(iterations):
+        JTJ = np.zeros(X.shape[:-1] + (3, 3))
+        JTr = np.zeros(X.shape)
+        for cam, o in zip(cameras, obs, strict=True):
+            Xc = X @ cam.R.T + cam.t
+            z = Xc[..., 2]
+            x = Xc[..., 0] / z
+            y = Xc[..., 1] / z
+            ru = cam.alpha_u * x + cam.skew * y + cam.u0 - o[..., 0]
+            rv = cam.alpha_v * y + cam.v0 - o[..., 1]
+            # d(u, v)/d(X_c), then chain with R
+            ju = np.stack([cam.alpha_u / z, cam.skew / z, -(cam.alpha_u * x + cam.skew * y) / z], -1)
+            jv = np.stack([np.zeros_like(z), cam.alpha_v / z, -cam.alpha_v * y / z], -1)
+            ju = ju @ cam.R
+            jv = jv @ cam.R
+            JTJ += ju[..., :, None] * ju[..., None, :] + jv[..., :, None] * jv[..., None, :]
+            JTr += ju * ru[..., None] + jv * rv[..., None]
+        finite = np.all(np.isfinite(JTJ), axis=(-2, -1)) & np.all(np.isfinite(JTr), axis=-1)
+        JTJ[~finite] = np.eye(3)
+        JTr[~finite] = 0.0
+        step = np.linalg.solve(JTJ, JTr[..., None])[..., 0]
+        X = X - step
+        if np.nanmax(np.abs(step), initial=0.0) < 1e-12 * max(1.0, np.nanmax(np.abs(X), initial=1.0)):
+            break
+    return X
+
+
+def triangulate(
+    cameras: Sequence[Camera],
+    uv: Sequence[ArrayLike],
+    method: TriangulationMethod = "linear",
+    *,
+    iterations: int = 10,
+) -> Triangulation:
+    """Triangulate paired image points (paper Eqs 9–11, or the ML point).
+
+    Parameters
+    ----------
+    cameras : sequence of Camera
+        Two or more calibrated cameras sharing one world frame.
+    uv : sequence of (..., 2) array_like of float
+        One array per camera, all of the same shape, e.g. (F, N, 2) for
+        F frames × N markers; pixel coordinates [px] in the observed
+        (distorted) images.  NaN marks a missing point.
+    method : {"linear", "optimal"}
+        ``"linear"``: the paper's least squares, Eq 11 (= midpoint of the
+        common perpendicular).  ``"optimal"``: minimum of the sum of squared
+        reprojection errors (Gauss–Newton from the linear solution).
+    iterations : int
+        Maximum Gauss–Newton iterations of ``"optimal"``.
+
+    Returns
+    -------
+    Triangulation
+        ``points`` (..., 3) [m] and the per-camera reprojection residual [px].
+
+    Raises
+    ------
+    TriangulationError
+        Fewer than two cameras, or image-point arrays of different shapes.
+    """
+    arrs = _check(cameras, uv)
+    if method not in ("linear", "optimal"):
+        msg = f"Bad triangulation method {method!r}: expected 'linear' or 'optimal'."
+        raise TriangulationError(msg)
+    X = _linear(cameras, arrs)
+    if method == "optimal":
+        X = _optimal(cameras, arrs, X, iterations)
+    reproj = np.stack(
+        [np.linalg.norm(c.project(X) - u, axis=-1) for c, u in zip(cameras, arrs, strict=True)],
+        axis=-1,
+    )
+    resid = np.sqrt(np.mean(reproj**2, axis=-1))
+    return Triangulation(points=X, reprojection_px=reproj, residual_px=resid, method=method)

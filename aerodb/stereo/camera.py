@@ -276,7 +276,7 @@ class Camera:
         c = np.asarray(position, dtype=float)
         z = np.asarray(target, dtype=float) - c
         z /= np.linalg.norm(z)
-        x = np.cross(z, -np.asarray(up, dtype=float))
+        x = np.cross(z, np.asarray(up, dtype=float))
         if np.linalg.norm(x) < 1e-9:
             msg = "look_at: `up` is parallel to the viewing direction."
             raise ValueError(msg)

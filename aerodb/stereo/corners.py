@@ -397,9 +397,10 @@ def associate_face(
     uv = np.zeros((0, 2))
     for _ in range(3):
         pred = _apply_h(H, grid)
-        spacing = 0.5 * (
-            np.linalg.norm(_apply_h(H, grid + [0.5, 0]) - _apply_h(H, grid - [0.5, 0]), axis=1)
-            + np.linalg.norm(_apply_h(H, grid + [0, 0.5]) - _apply_h(H, grid - [0, 0.5]), axis=1)
+        # the shorter of the two (foreshortened) square sides at each corner
+        spacing = np.minimum(
+            np.linalg.norm(_apply_h(H, grid + [0.5, 0]) - _apply_h(H, grid - [0.5, 0]), axis=1),
+            np.linalg.norm(_apply_h(H, grid + [0, 0.5]) - _apply_h(H, grid - [0, 0.5]), axis=1),
         )
         dist, nearest = tree.query(pred)
         ok = np.isfinite(dist) & (dist < tolerance * spacing)

@@ -397,11 +397,14 @@ def associate_face(
     uv = np.zeros((0, 2))
     for _ in range(3):
         pred = _apply_h(H, grid)
-        # the shorter of the two (foreshortened) square sides at each corner
-        spacing = np.minimum(
-            np.linalg.norm(_apply_h(H, grid + [0.5, 0]) - _apply_h(H, grid - [0.5, 0]), axis=1),
-            np.linalg.norm(_apply_h(H, grid + [0, 0.5]) - _apply_h(H, grid - [0, 0.5]), axis=1),
-        )
+        du = _apply_h(H, grid + [0.5, 0]) - _apply_h(H, grid - [0.5, 0])
+        dv = _apply_h(H, grid + [0, 0.5]) - _apply_h(H, grid - [0, 0.5])
+        su, sv = np.linalg.norm(du, axis=1), np.linalg.norm(dv, axis=1)
+        spacing = 0.5 * (su + sv)  # association radius: the mean square side
+        # window and X-test radius: the smallest distance from the corner to the far
+        # edges of its four squares (foreshortened, sheared parallelograms)
+        sin = np.abs(du[:, 0] * dv[:, 1] - du[:, 1] * dv[:, 0]) / (su * sv)
+        short = np.minimum(su, sv) * sin
         dist, nearest = tree.query(pred)
         ok = np.isfinite(dist) & (dist < tolerance * spacing)
         idx = np.nonzero(ok)[0]
@@ -415,11 +418,11 @@ def associate_face(
             "corners in the order (1,1), (nu-1,1), (nu-1,nv-1), (1,nv-1) and that the face is "
             "sharp and lit"
         )
-    hw = _half_window(spacing[idx], max_half_window)
+    hw = _half_window(short[idx], max_half_window)
     ref = _refine(img, uv, hw)
     good = np.all(np.isfinite(ref), axis=1)
-    good &= np.linalg.norm(ref - uv, axis=1) < tolerance * spacing[idx]
-    good[good] = _xjunction(img, ref[good], 0.4 * spacing[idx][good])
+    good &= np.linalg.norm(ref - pred[idx], axis=1) < tolerance * spacing[idx]
+    good[good] = _xjunction(img, ref[good], np.maximum(0.4 * short[idx][good], 2.0))
     idx, ref = idx[good], ref[good]
     if len(idx) < max(4, min_fraction * n):
         raise CornerDetectionError(

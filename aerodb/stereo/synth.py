@@ -128,8 +128,9 @@ def stereo_rig(
     """Two cameras aimed at ``target`` from ``distance`` [m], ``angle_deg`` apart.
 
     ``view_direction`` points from the target towards the middle of the rig;
-    the cameras sit at ±angle/2 about ``up`` from it (camera 1 on the
-    negative side).  α_u = α_v = focal_length / pixel_pitch, principal point
+    the cameras sit at ±angle/2 from it, rotated about the part of ``up``
+    normal to it (camera 1 on the negative side), so the optical axes are
+    ``angle_deg`` apart and the baseline is ``2·distance·sin(angle/2)``.  α_u = α_v = focal_length / pixel_pitch, principal point
     at the image centre.
     """
     w, h = image_size
@@ -137,7 +138,10 @@ def stereo_rig(
     c0 = np.asarray(target, float)
     d = np.asarray(view_direction, float)
     d /= np.linalg.norm(d)
+    # rotate about the part of `up` normal to the viewing direction, so that the
+    # optical axes are exactly angle_deg apart
     k = np.asarray(up, float)
+    k = k - (k @ d) * d
     k /= np.linalg.norm(k)
     cams = []
     for i, sgn in enumerate((-1.0, 1.0)):

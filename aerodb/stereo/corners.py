@@ -315,7 +315,8 @@ def homography(src: ArrayLike, dst: ArrayLike) -> NDArray:
 
 def _apply_h(H: NDArray, p: NDArray) -> NDArray:
     q = np.c_[p, np.ones(len(p))] @ H.T
-    return q[:, :2] / q[:, 2:]
+    with np.errstate(divide="ignore", invalid="ignore"):  # points on the horizon → inf/NaN
+        return q[:, :2] / q[:, 2:]
 
 
 @dataclass(frozen=True, eq=False)
@@ -395,22 +396,28 @@ def associate_face(
     tree = cKDTree(cand)
     idx = np.zeros(0, int)
     uv = np.zeros((0, 2))
-    for _ in range(3):
-        pred = _apply_h(H, grid)
-        du = _apply_h(H, grid + [0.5, 0]) - _apply_h(H, grid - [0.5, 0])
-        dv = _apply_h(H, grid + [0, 0.5]) - _apply_h(H, grid - [0, 0.5])
-        su, sv = np.linalg.norm(du, axis=1), np.linalg.norm(dv, axis=1)
-        spacing = 0.5 * (su + sv)  # association radius: the mean square side
-        # window and X-test radius: the smallest distance from the corner to the far
-        # edges of its four squares (foreshortened, sheared parallelograms)
-        sin = np.abs(du[:, 0] * dv[:, 1] - du[:, 1] * dv[:, 0]) / (su * sv)
-        short = np.minimum(su, sv) * sin
-        dist, nearest = tree.query(pred)
-        ok = np.isfinite(dist) & (dist < tolerance * spacing)
-        idx = np.nonzero(ok)[0]
-        uv = cand[nearest[ok]]
-        if len(idx) >= 4:
-            H = homography(grid[idx], uv)
+    with np.errstate(divide="ignore", invalid="ignore"):  # a wrong pick can send H to the horizon
+        for _ in range(3):
+            pred = _apply_h(H, grid)
+            du = _apply_h(H, grid + [0.5, 0]) - _apply_h(H, grid - [0.5, 0])
+            dv = _apply_h(H, grid + [0, 0.5]) - _apply_h(H, grid - [0, 0.5])
+            su, sv = np.linalg.norm(du, axis=1), np.linalg.norm(dv, axis=1)
+            spacing = 0.5 * (su + sv)  # association radius: the mean square side
+            # window and X-test radius: the smallest distance from the corner to the far
+            # edges of its four squares (foreshortened, sheared parallelograms)
+            sin = np.abs(du[:, 0] * dv[:, 1] - du[:, 1] * dv[:, 0]) / (su * sv)
+            short = np.minimum(su, sv) * sin
+            finite = np.all(np.isfinite(pred), axis=1)
+            dist = np.full(n, np.inf)
+            nearest = np.zeros(n, int)
+            if finite.any():
+                dist[finite], nearest[finite] = tree.query(pred[finite])
+            with np.errstate(invalid="ignore"):
+                ok = np.isfinite(dist) & (dist < tolerance * spacing)
+            idx = np.nonzero(ok)[0]
+            uv = cand[nearest[ok]]
+            if len(idx) >= 4:
+                H = homography(grid[idx], uv)
     if len(idx) < max(4, min_fraction * n):
         raise CornerDetectionError(
             f"face {face.name!r} not found: only {len(idx)} of {n} corners near the places "
@@ -725,9 +732,10 @@ def _orient(img: NDArray, grid: NDArray) -> NDArray:
     rows, cols = grid.shape[:2]
 
     def outer_darkness(g: NDArray) -> float:
-        p00, p11 = g[0, 0], g[1, 1]
-        outer = 1.5 * p00 - 0.5 * p11
-        inner = 0.5 * (p00 + p11)
+        # square (0, 0) outside the first corner vs its neighbour square (0, 1)
+        p00, p10, p01 = g[0, 0], g[0, 1], g[1, 0]
+        outer = p00 + 0.5 * (p00 - p10) + 0.5 * (p00 - p01)
+        inner = p00 + 0.5 * (p01 - p10)
         off = np.array([[0, 0], [0.7, 0], [-0.7, 0], [0, 0.7], [0, -0.7]])
         io = _sample(img, outer[0] + off[:, 0], outer[1] + off[:, 1]).mean()
         ii = _sample(img, inner[0] + off[:, 0], inner[1] + off[:, 1]).mean()

@@ -1,0 +1,40 @@
+"""Fixtures of the stereo tests: a small synthetic rig, the cube target, rendered views."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from aerodb.stereo.synth import Sensor, render_target, stereo_rig
+from aerodb.stereo.target import cube_target
+
+SQUARE = 0.01
+SQUARES = 8
+L = SQUARE * SQUARES
+
+
+@pytest.fixture(scope="session")
+def cube():
+    """The paper's 3-D target: three inner cube faces, 8 × 8 squares of 10 mm."""
+    return cube_target(SQUARE, SQUARES)
+
+
+@pytest.fixture(scope="session")
+def small_rig():
+    """Two 384² cameras (32 µm pixels, 105 mm) 1.2 m from the cube, 30° apart."""
+    return stereo_rig(image_size=(384, 384), pixel_pitch=32e-6, target=(0.35 * L,) * 3,
+                      view_direction=(1.0, 1.0, 1.0))
+
+
+@pytest.fixture(scope="session")
+def cube_images(small_rig, cube):
+    """12-bit renders of the cube in both cameras (noise and 0.7 px blur)."""
+    return [render_target(cam, cube, Sensor(bits=12), seed=(7, k)) for k, cam in enumerate(small_rig)]
+
+
+@pytest.fixture(scope="session")
+def cube_picks(small_rig, cube):
+    """True extreme corners of each face, with 1 px of 'manual' pick noise."""
+    rng = np.random.default_rng(5)
+    return [{f.name: cam.project(f.extreme_points()) + rng.normal(0, 1.0, (4, 2)) for f in cube.faces}
+            for cam in small_rig]

@@ -231,7 +231,7 @@ def dlt(object_points: ArrayLike, image_points: ArrayLike) -> NDArray:
             np.hstack([z, Xn, -xn[:, 1:] * Xn]),
         ]
     )
-    _, s, vt = np.linalg.svd(A)
+    _, s, vt = np.linalg.svd(A, full_matrices=False)
     if s[-2] < 1e-9 * s[0]:
         msg = "the DLT system is rank-deficient: the points do not determine a camera"
         raise DegenerateGeometryError(msg)

@@ -308,7 +308,9 @@ def homography(src: ArrayLike, dst: ArrayLike) -> NDArray:
             np.stack([z, z, z, a[:, 0], a[:, 1], o, -b[:, 1] * a[:, 0], -b[:, 1] * a[:, 1], -b[:, 1]], 1),
         ]
     )
-    Hn = np.linalg.svd(A)[2][-1].reshape(3, 3)
+    if len(A) < 9:  # 4 points: pad so that the reduced SVD still holds the null vector
+        A = np.vstack([A, np.zeros((9 - len(A), 9))])
+    Hn = np.linalg.svd(A, full_matrices=False)[2][-1].reshape(3, 3)
     H = np.linalg.inv(Td) @ Hn @ Ts
     return H / H[2, 2]
 

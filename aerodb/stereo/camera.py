@@ -146,6 +146,8 @@ def undistort(xy_d: NDArray, dist: ArrayLike, *, iterations: int = 20) -> NDArra
         with np.errstate(divide="ignore", invalid="ignore"):
             x = x - (d * fx - b * fy) / det
             y = y - (a * fy - c * fx) / det
+        if not np.nanmax(np.abs(fx) + np.abs(fy), initial=0.0) > 1e-15:  # converged (quadratically)
+            break
     out = np.stack([x, y], axis=-1)
     back = distort(out, dist)
     bad = ~(np.abs(back - xy_d).max(axis=-1) < 1e-10)

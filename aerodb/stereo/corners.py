@@ -431,7 +431,7 @@ def associate_face(
     ref = _refine(img, uv, hw)
     good = np.all(np.isfinite(ref), axis=1)
     good &= np.linalg.norm(ref - pred[idx], axis=1) < tolerance * spacing[idx]
-    good[good] = _xjunction(img, ref[good], np.maximum(0.4 * short[idx][good], 2.0))
+    good[good] = _xjunction(img, ref[good], np.clip(0.25 * short[idx][good], 2.0, 6.0))
     idx, ref = idx[good], ref[good]
     if len(idx) < max(4, min_fraction * n):
         raise CornerDetectionError(

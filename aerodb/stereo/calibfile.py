@@ -115,6 +115,12 @@ class Calibration:
         c = np.clip((np.trace(R) - 1.0) / 2.0, -1.0, 1.0)
         return float(np.degrees(np.arccos(c)))
 
+    @property
+    def optical_axes_angle_deg(self) -> float:
+        """Angle between the optical axes of cameras 0 and 1 [deg] (30° in the paper)."""
+        c = np.clip(self.cameras[0].R[2] @ self.cameras[1].R[2], -1.0, 1.0)
+        return float(np.degrees(np.arccos(c)))
+
     def summary(self) -> dict[str, Any]:
         """Plain summary (per camera K, dist, RMS; stereo RMS, baseline, rotation)."""
         out: dict[str, Any] = {
@@ -134,6 +140,7 @@ class Calibration:
             out["stereo_rms_px"] = self.stereo_rms_px
             out["baseline_m"] = self.baseline
             out["relative_rotation_deg"] = self.relative_rotation_deg
+            out["optical_axes_angle_deg"] = self.optical_axes_angle_deg
         return out
 
 

@@ -9,6 +9,7 @@ from __future__ import annotations
 import csv
 import glob
 import json
+import sys
 import tomllib
 from pathlib import Path
 from typing import Any
@@ -63,7 +64,8 @@ def _emit(calib, as_json: bool, out: Path) -> None:
         srms = summary["stereo_rms_px"]
         click.echo(
             f"stereo: RMS {srms:.4f} px, baseline {summary['baseline_m']:.6g} m, "
-            f"relative rotation {summary['relative_rotation_deg']:.4f} deg"
+            f"relative rotation {summary['relative_rotation_deg']:.4f} deg, "
+            f"{summary['optical_axes_angle_deg']:.4f} deg between the optical axes"
         )
     click.echo(f"wrote {out}")
 
@@ -157,7 +159,7 @@ def calibrate_board_cmd(cols, rows, square, images1, images2, out, distortion, r
     try:
         obj = board_target(cols, rows, square).points()
         pts1, pts2, sizes1, sizes2 = [], [], [], []
-        with click.progressbar(list(zip(f1, f2, strict=True)), label="finding boards", file=click.get_text_stream("stderr")) as bar:
+        with click.progressbar(list(zip(f1, f2, strict=True)), label="finding boards", file=sys.stderr) as bar:
             for a, b in bar:
                 ia, ib = read_image(a), read_image(b)
                 sizes1.append((ia.shape[1], ia.shape[0]))
@@ -414,7 +416,7 @@ def synth_recording_cmd(recipe, out, workers) -> None:
         o = Path(out)
         o.mkdir(parents=True, exist_ok=True)
         with cf.ProcessPoolExecutor(max_workers=workers) as ex, click.progressbar(
-            length=2 * nf, label="rendering", file=click.get_text_stream("stderr")
+            length=2 * nf, label="rendering", file=sys.stderr
         ) as bar:
             done = [0]
 

@@ -136,28 +136,49 @@ def _optimal(
     obs = [c.undistort_pixels(u) if c.has_distortion else u for c, u in zip(cameras, uv, strict=True)]
     X = X0.copy()
     for _ in range(iterations):
-        JTJ = np.zeros(X.shape[:-1] + (3, 3))
-        JTr = np.zeros(X.shape)
+        # normal equations JᵀJ·dX = Jᵀr, the 6 distinct entries of JᵀJ kept apart
+        a11 = a12 = a13 = a22 = a23 = a33 = b1 = b2 = b3 = 0.0
         for cam, o in zip(cameras, obs, strict=True):
-            Xc = X @ cam.R.T + cam.t
-            z = Xc[..., 2]
-            x = Xc[..., 0] / z
-            y = Xc[..., 1] / z
+            R = cam.R
+            xc = X @ R.T + cam.t
+            iz = 1.0 / xc[..., 2]
+            x = xc[..., 0] * iz
+            y = xc[..., 1] * iz
             ru = cam.alpha_u * x + cam.skew * y + cam.u0 - o[..., 0]
             rv = cam.alpha_v * y + cam.v0 - o[..., 1]
-            # d(u, v)/d(X_c), then chain with R
-            ju = np.stack([cam.alpha_u / z, cam.skew / z, -(cam.alpha_u * x + cam.skew * y) / z], -1)
-            jv = np.stack([np.zeros_like(z), cam.alpha_v / z, -cam.alpha_v * y / z], -1)
-            ju = ju @ cam.R
-            jv = jv @ cam.R
-            JTJ += ju[..., :, None] * ju[..., None, :] + jv[..., :, None] * jv[..., None, :]
-            JTr += ju * ru[..., None] + jv * rv[..., None]
-        finite = np.all(np.isfinite(JTJ), axis=(-2, -1)) & np.all(np.isfinite(JTr), axis=-1)
-        JTJ[~finite] = np.eye(3)
-        JTr[~finite] = 0.0
-        step = np.linalg.solve(JTJ, JTr[..., None])[..., 0]
+            # d(u, v)/dX = d(u, v)/dX_c · R, with d(u)/dX_c = (α_u, s, −α_u·x − s·y)/Z
+            fu = cam.alpha_u * iz
+            su = cam.skew * iz
+            gu = -(cam.alpha_u * x + cam.skew * y) * iz
+            fv = cam.alpha_v * iz
+            gv = -cam.alpha_v * y * iz
+            ju = [fu * R[0, k] + su * R[1, k] + gu * R[2, k] for k in range(3)]
+            jv = [fv * R[1, k] + gv * R[2, k] for k in range(3)]
+            a11 = a11 + ju[0] * ju[0] + jv[0] * jv[0]
+            a12 = a12 + ju[0] * ju[1] + jv[0] * jv[1]
+            a13 = a13 + ju[0] * ju[2] + jv[0] * jv[2]
+            a22 = a22 + ju[1] * ju[1] + jv[1] * jv[1]
+            a23 = a23 + ju[1] * ju[2] + jv[1] * jv[2]
+            a33 = a33 + ju[2] * ju[2] + jv[2] * jv[2]
+            b1 = b1 + ju[0] * ru + jv[0] * rv
+            b2 = b2 + ju[1] * ru + jv[1] * rv
+            b3 = b3 + ju[2] * ru + jv[2] * rv
+        # symmetric 3×3 solve by the adjugate (batched, no LAPACK call per point)
+        c11 = a22 * a33 - a23 * a23
+        c12 = a13 * a23 - a12 * a33
+        c13 = a12 * a23 - a13 * a22
+        c22 = a11 * a33 - a13 * a13
+        c23 = a12 * a13 - a11 * a23
+        c33 = a11 * a22 - a12 * a12
+        det = a11 * c11 + a12 * c12 + a13 * c13
+        with np.errstate(divide="ignore", invalid="ignore"):
+            step = np.stack(
+                [c11 * b1 + c12 * b2 + c13 * b3, c12 * b1 + c22 * b2 + c23 * b3, c13 * b1 + c23 * b2 + c33 * b3],
+                axis=-1,
+            ) / det[..., None]
         X = X - step
-        if np.nanmax(np.abs(step), initial=0.0) < 1e-12 * max(1.0, np.nanmax(np.abs(X), initial=1.0)):
+        # Gauss–Newton from the midpoint converges quadratically: stop at 1e-9 of the scale
+        if not np.nanmax(np.abs(step), initial=0.0) > 1e-9 * np.nanmax(np.abs(X), initial=1.0):
             break
     return X
 

@@ -41,10 +41,15 @@ def main() -> None:
     tg = cube_target(0.01, 15)
     cams = paper_rig(target=(0.06,) * 3, view_direction=(1.0, 1.0, 1.0))
     t0 = time.perf_counter()
-    imgs = [render_target(c, tg, Sensor(bits=12, supersample=6), seed=k) for k, c in enumerate(cams)]
+    imgs = [
+        render_target(c, tg, Sensor(bits=12, supersample=6), seed=k) for k, c in enumerate(cams)
+    ]
     print(f"rendered 2 x 1024² images in {time.perf_counter() - t0:.1f} s")
     rng = np.random.default_rng(1)
-    picks = [{f.name: c.project(f.extreme_points()) + rng.normal(0, 1.0, (4, 2)) for f in tg.faces} for c in cams]
+    picks = [
+        {f.name: c.project(f.extreme_points()) + rng.normal(0, 1.0, (4, 2)) for f in tg.faces}
+        for c in cams
+    ]
     for k, (cam, img, pk) in enumerate(zip(cams, imgs, picks, strict=True)):
         t_full, res = timed(lambda: calibrate_cube(img, tg, pk))
         X, x = res.object_points, res.image_points
@@ -53,16 +58,29 @@ def main() -> None:
         K0[0, 1] = 0.0  # OpenCV has no skew
 
         def opencv():
-            return cv2.calibrateCamera([X.astype(np.float32)], [x.astype(np.float32)], cam.image_size, K0.copy(),
-                                       np.zeros(5), flags=cv2.CALIB_USE_INTRINSIC_GUESS | cv2.CALIB_FIX_K1
-                                       | cv2.CALIB_FIX_K2 | cv2.CALIB_FIX_K3 | cv2.CALIB_ZERO_TANGENT_DIST)
+            return cv2.calibrateCamera(
+                [X.astype(np.float32)],
+                [x.astype(np.float32)],
+                cam.image_size,
+                K0.copy(),
+                np.zeros(5),
+                flags=cv2.CALIB_USE_INTRINSIC_GUESS
+                | cv2.CALIB_FIX_K1
+                | cv2.CALIB_FIX_K2
+                | cv2.CALIB_FIX_K3
+                | cv2.CALIB_ZERO_TANGENT_DIST,
+            )
 
         t_cv, cv = timed(opencv)
-        print(f"camera {k + 1}: {len(X)} corners, RMS ours {res.rms_px:.4f} px, OpenCV {cv[0]:.4f} px; "
-              f"alpha_u ours {res.camera.alpha_u:.2f}, OpenCV {cv[1][0, 0]:.2f}, truth {cam.alpha_u:.2f}")
+        print(
+            f"camera {k + 1}: {len(X)} corners, RMS ours {res.rms_px:.4f} px, OpenCV {cv[0]:.4f} px; "
+            f"alpha_u ours {res.camera.alpha_u:.2f}, OpenCV {cv[1][0, 0]:.2f}, truth {cam.alpha_u:.2f}"
+        )
         print(f"  ours calibrate_cube (detect + DLT + LM)   {t_full:7.3f} s")
         print(f"  ours DLT + RQ + LM on the corners         {t_fit:7.3f} s")
-        print(f"  OpenCV calibrateCamera (given our DLT K)  {t_cv:7.3f} s   ratio ours/OpenCV = {t_fit / t_cv:.2f}")
+        print(
+            f"  OpenCV calibrateCamera (given our DLT K)  {t_cv:7.3f} s   ratio ours/OpenCV = {t_fit / t_cv:.2f}"
+        )
 
 
 if __name__ == "__main__":

@@ -54,8 +54,12 @@ def main() -> None:
     n = FRAMES * MARKERS
     print(f"triangulating {MARKERS} markers x {FRAMES} frames = {n:,} points (median of {RUNS})")
     print(f"  OpenCV triangulatePoints      {t_cv:7.3f} s")
-    print(f"  ours linear (Eqs 9-11 + resid) {t_lin:7.3f} s   ratio ours/OpenCV = {t_lin / t_cv:.2f}")
-    print(f"  ours optimal (ML + resid)      {t_opt:7.3f} s   ratio ours/OpenCV = {t_opt / t_cv:.2f}")
+    print(
+        f"  ours linear (Eqs 9-11 + resid) {t_lin:7.3f} s   ratio ours/OpenCV = {t_lin / t_cv:.2f}"
+    )
+    print(
+        f"  ours optimal (ML + resid)      {t_opt:7.3f} s   ratio ours/OpenCV = {t_opt / t_cv:.2f}"
+    )
     for name, P in (("OpenCV", Xcv), ("ours linear", tri.points), ("ours optimal", tri_o.points)):
         e = np.linalg.norm(P - X, axis=-1)
         print(f"  3-D error RMS {name:13s} {np.sqrt(np.mean(e**2)) * 1e6:8.2f} µm")

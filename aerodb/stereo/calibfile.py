@@ -280,7 +280,9 @@ def load_calibration(path: str | os.PathLike[str]) -> Calibration:
         data = json.loads(text)
     except json.JSONDecodeError as exc:
         raise InputFileError(
-            p, f"not valid JSON: {exc.msg}", line=exc.lineno,
+            p,
+            f"not valid JSON: {exc.msg}",
+            line=exc.lineno,
             hint="write it with `aerodb stereo calibrate` or fix the syntax",
         ) from exc
     return calibration_from_dict(data, source=str(p))

@@ -148,9 +148,7 @@ class StereoCalibration:
 
 
 # ----------------------------------------------------------------- helpers
-def _project(
-    intr: NDArray, dist: NDArray, R: NDArray, t: NDArray, X: NDArray
-) -> NDArray:
+def _project(intr: NDArray, dist: NDArray, R: NDArray, t: NDArray, X: NDArray) -> NDArray:
     """Pixels of points X (M, 3) with intr = (alpha_u, alpha_v, u0, v0, skew)."""
     Xc = np.einsum("...ij,...j->...i", R, X) + t
     xy = Xc[..., :2] / Xc[..., 2:3]
@@ -222,7 +220,7 @@ def dlt(object_points: ArrayLike, image_points: ArrayLike) -> NDArray:
         raise DegenerateGeometryError(msg)
     T3 = _normalise(X)
     T2 = _normalise(x)
-    Xn = (np.c_[X, np.ones(len(X))] @ T3.T)
+    Xn = np.c_[X, np.ones(len(X))] @ T3.T
     xn = (np.c_[x, np.ones(len(x))] @ T2.T)[:, :2]
     z = np.zeros((len(X), 4))
     A = np.concatenate(
@@ -284,7 +282,9 @@ def _pack_intr(cam: Camera, skew: bool, dmask: NDArray) -> NDArray:
     return np.r_[p, cam.dist[dmask]]
 
 
-def _unpack_intr(p: NDArray, skew: bool, dmask: NDArray, base_dist: NDArray) -> tuple[NDArray, NDArray, int]:
+def _unpack_intr(
+    p: NDArray, skew: bool, dmask: NDArray, base_dist: NDArray
+) -> tuple[NDArray, NDArray, int]:
     k = 5 if skew else 4
     intr = np.array([p[0], p[1], p[2], p[3], p[4] if skew else 0.0])
     dist = base_dist.copy()
@@ -295,10 +295,20 @@ def _unpack_intr(p: NDArray, skew: bool, dmask: NDArray, base_dist: NDArray) -> 
 
 def _lm(fun, x0: NDArray, what: str, max_nfev: int | None):
     try:
-        res = least_squares(fun, x0, method="lm", x_scale="jac", xtol=1e-12, ftol=1e-12, gtol=1e-12,
-                            max_nfev=max_nfev)
+        res = least_squares(
+            fun,
+            x0,
+            method="lm",
+            x_scale="jac",
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
+            max_nfev=max_nfev,
+        )
     except ValueError as exc:
-        raise CalibrationConvergenceError(f"{what}: the Levenberg–Marquardt fit failed: {exc}") from exc
+        raise CalibrationConvergenceError(
+            f"{what}: the Levenberg–Marquardt fit failed: {exc}"
+        ) from exc
     if res.status <= 0 or not np.all(np.isfinite(res.x)) or not np.all(np.isfinite(res.fun)):
         msg = (
             f"{what}: the Levenberg–Marquardt refinement did not converge ({res.message.strip()}, "
@@ -356,8 +366,13 @@ def calibrate_points(
         msg = "the DLT camera has target points behind it: the point associations are inconsistent"
         raise DegenerateGeometryError(msg)
     dmask = distortion_mask(distortion)
-    cam0 = Camera.from_K(K if skew else K * [[1, 0, 1], [1, 1, 1], [1, 1, 1]], R=R, t=t,
-                         image_size=image_size, name=name)
+    cam0 = Camera.from_K(
+        K if skew else K * [[1, 0, 1], [1, 1, 1], [1, 1, 1]],
+        R=R,
+        t=t,
+        image_size=image_size,
+        name=name,
+    )
     p0 = np.r_[_pack_intr(cam0, skew, dmask), matrix_to_rotvec(R), t]
     zeros = np.zeros(5)
 
@@ -370,8 +385,18 @@ def calibrate_points(
     intr, dist, k = _unpack_intr(res.x, skew, dmask, zeros)
     Rm = rotvec_to_matrix(res.x[k : k + 3])
     tv = res.x[k + 3 : k + 6]
-    cam = Camera(alpha_u=intr[0], alpha_v=intr[1], u0=intr[2], v0=intr[3], skew=intr[4],
-                 dist=dist, R=Rm, t=tv, image_size=image_size, name=name)
+    cam = Camera(
+        alpha_u=intr[0],
+        alpha_v=intr[1],
+        u0=intr[2],
+        v0=intr[3],
+        skew=intr[4],
+        dist=dist,
+        R=Rm,
+        t=tv,
+        image_size=image_size,
+        name=name,
+    )
     sig, cov = _sigma(res.jac, res.fun)
     names = _intr_names(skew) + [DISTORTION_NAMES[i] for i in np.nonzero(dmask)[0]]
     names += ["rx", "ry", "rz", "tx", "ty", "tz"]
@@ -379,14 +404,21 @@ def calibrate_points(
     sigma.update(_euler_sigma(res.x[k : k + 3], cov[k : k + 3, k : k + 3]))
     resid = -res.fun.reshape(-1, 2)  # observed − projected
     return CameraCalibration(
-        camera=cam, rms_px=rms(resid), residuals=resid, sigma=sigma, object_points=X,
-        image_points=x, view_poses=((Rm, tv),), view_index=np.zeros(len(X), int),
+        camera=cam,
+        rms_px=rms(resid),
+        residuals=resid,
+        sigma=sigma,
+        object_points=X,
+        image_points=x,
+        view_poses=((Rm, tv),),
+        view_index=np.zeros(len(X), int),
         n_evaluations=int(res.nfev),
     )
 
 
 def _euler_sigma(rotvec: NDArray, cov: NDArray) -> dict[str, float]:
     """σ of yaw, pitch, roll by first-order propagation of the rotation-vector covariance."""
+
     def euler(v: NDArray) -> NDArray:
         return np.array(matrix_to_euler(rotvec_to_matrix(v)), dtype=float)
 
@@ -451,7 +483,9 @@ def detect_cube_corners(
         )
     for face, pts in picks.items():
         p = np.asarray(pts, float)
-        outside = ~((p[:, 0] >= -0.5) & (p[:, 0] <= w - 0.5) & (p[:, 1] >= -0.5) & (p[:, 1] <= h - 0.5))
+        outside = ~(
+            (p[:, 0] >= -0.5) & (p[:, 0] <= w - 0.5) & (p[:, 1] >= -0.5) & (p[:, 1] <= h - 0.5)
+        )
         if outside.any():
             raise PicksError(
                 f"camera {name!r}, face {face!r}: pick(s) {np.nonzero(outside)[0].tolist()} "
@@ -487,8 +521,9 @@ def calibrate_cube(
     """
     img = np.asarray(image)
     X, x, _ = detect_cube_corners(img, target, picks, name=name)
-    return calibrate_points(X, x, _image_size(img), distortion=distortion, skew=skew, name=name,
-                            max_nfev=max_nfev)
+    return calibrate_points(
+        X, x, _image_size(img), distortion=distortion, skew=skew, name=name, max_nfev=max_nfev
+    )
 
 
 # ----------------------------------------------------------- planar boards
@@ -502,8 +537,16 @@ def _zhang_intrinsics(Hs: Sequence[NDArray], image_size: tuple[int, int]) -> NDA
         h1, h2 = Hn[:, 0], Hn[:, 1]
 
         def v(a: NDArray, b: NDArray) -> NDArray:
-            return np.array([a[0] * b[0], a[0] * b[1] + a[1] * b[0], a[1] * b[1],
-                             a[2] * b[0] + a[0] * b[2], a[2] * b[1] + a[1] * b[2], a[2] * b[2]])
+            return np.array(
+                [
+                    a[0] * b[0],
+                    a[0] * b[1] + a[1] * b[0],
+                    a[1] * b[1],
+                    a[2] * b[0] + a[0] * b[2],
+                    a[2] * b[1] + a[1] * b[2],
+                    a[2] * b[2],
+                ]
+            )
 
         rows += [v(h1, h2), v(h1, h1) - v(h2, h2)]
     rows.append(np.array([0, 1.0, 0, 0, 0, 0]) * 10.0)  # B12 = 0: zero skew
@@ -525,7 +568,8 @@ def _zhang_intrinsics(Hs: Sequence[NDArray], image_size: tuple[int, int]) -> NDA
 
 def _centre_intrinsics(Hs: Sequence[NDArray], image_size: tuple[int, int]) -> NDArray:
     """K with the principal point at the image centre, focal lengths from the
-    orthogonality of each homography's columns (OpenCV's initialisation)."""
+    orthogonality of each homography's columns (OpenCV's initialisation).
+    """
     w, h = image_size
     c = np.array([(w - 1) / 2, (h - 1) / 2])
     A, bvec = [], []
@@ -562,7 +606,11 @@ def _pose_from_h(K: NDArray, H: NDArray) -> tuple[NDArray, NDArray]:
 def _views(image_points: Sequence[ArrayLike], object_points: ArrayLike | Sequence[ArrayLike]):
     n = len(image_points)
     obj = object_points
-    objs = [np.asarray(obj, float)] * n if np.asarray(obj[0]).ndim == 1 else [np.asarray(o, float) for o in obj]
+    objs = (
+        [np.asarray(obj, float)] * n
+        if np.asarray(obj[0]).ndim == 1
+        else [np.asarray(o, float) for o in obj]
+    )
     if len(objs) != n:
         raise DegenerateGeometryError(f"got {len(objs)} object-point sets for {n} views")
     ims = []
@@ -571,7 +619,9 @@ def _views(image_points: Sequence[ArrayLike], object_points: ArrayLike | Sequenc
         if np.any(np.abs(o[:, 2]) > 1e-12):
             raise DegenerateGeometryError(f"view {k}: board points must lie in the plane z = 0")
         if len(o) < 4:
-            raise DegenerateGeometryError(f"view {k}: a board view needs at least 4 points, got {len(o)}")
+            raise DegenerateGeometryError(
+                f"view {k}: a board view needs at least 4 points, got {len(o)}"
+            )
         ims.append(x)
     return objs, ims
 
@@ -629,7 +679,10 @@ def calibrate_board(
     dmask = distortion_mask(distortion)
     cam0 = Camera.from_K(K, image_size=image_size, name=name)
     nv = len(ims)
-    p0 = np.r_[_pack_intr(cam0, skew, dmask), np.concatenate([np.r_[matrix_to_rotvec(R), t] for R, t in poses])]
+    p0 = np.r_[
+        _pack_intr(cam0, skew, dmask),
+        np.concatenate([np.r_[matrix_to_rotvec(R), t] for R, t in poses]),
+    ]
     Xall = np.concatenate(objs)
     xall = np.concatenate(ims)
     vidx = np.concatenate([np.full(len(o), k) for k, o in enumerate(objs)])
@@ -648,15 +701,31 @@ def calibrate_board(
     ext = res.x[k:].reshape(nv, 6)
     Rs = rotvec_to_matrix(ext[:, :3])
     vposes = tuple((Rs[i], ext[i, 3:].copy()) for i in range(nv))
-    cam = Camera(alpha_u=intr[0], alpha_v=intr[1], u0=intr[2], v0=intr[3], skew=intr[4], dist=dist,
-                 R=Rs[0], t=ext[0, 3:], image_size=image_size, name=name)
+    cam = Camera(
+        alpha_u=intr[0],
+        alpha_v=intr[1],
+        u0=intr[2],
+        v0=intr[3],
+        skew=intr[4],
+        dist=dist,
+        R=Rs[0],
+        t=ext[0, 3:],
+        image_size=image_size,
+        name=name,
+    )
     sig, _ = _sigma(res.jac, res.fun, k)
     names = _intr_names(skew) + [DISTORTION_NAMES[i] for i in np.nonzero(dmask)[0]]
     resid = -res.fun.reshape(-1, 2)
     return CameraCalibration(
-        camera=cam, rms_px=rms(resid), residuals=resid,
-        sigma=dict(zip(names, map(float, sig), strict=True)), object_points=Xall, image_points=xall,
-        view_poses=vposes, view_index=vidx, n_evaluations=int(res.nfev),
+        camera=cam,
+        rms_px=rms(resid),
+        residuals=resid,
+        sigma=dict(zip(names, map(float, sig), strict=True)),
+        object_points=Xall,
+        image_points=xall,
+        view_poses=vposes,
+        view_index=vidx,
+        n_evaluations=int(res.nfev),
     )
 
 
@@ -717,9 +786,16 @@ def calibrate_stereo(
             "and keep only the views where both cameras found the board"
         )
     if not np.allclose(cal1.object_points, cal2.object_points):
-        raise DegenerateGeometryError("the two cameras' object points differ: they must be the same board")
-    Rrel = _mean_rotation([R2 @ R1.T for (R1, _), (R2, _) in zip(cal1.view_poses, cal2.view_poses, strict=True)])
-    Trel = np.median([t2 - Rrel @ t1 for (_, t1), (_, t2) in zip(cal1.view_poses, cal2.view_poses, strict=True)], axis=0)
+        raise DegenerateGeometryError(
+            "the two cameras' object points differ: they must be the same board"
+        )
+    Rrel = _mean_rotation(
+        [R2 @ R1.T for (R1, _), (R2, _) in zip(cal1.view_poses, cal2.view_poses, strict=True)]
+    )
+    Trel = np.median(
+        [t2 - Rrel @ t1 for (_, t1), (_, t2) in zip(cal1.view_poses, cal2.view_poses, strict=True)],
+        axis=0,
+    )
     X = cal1.object_points
     x1, x2 = cal1.image_points, cal2.image_points
     vidx = cal1.view_index
@@ -729,10 +805,16 @@ def calibrate_stereo(
         dmask = distortion_mask(distortion)
     skew = bool(c1.skew or c2.skew)
     ni = 0 if fix_intrinsics else len(_pack_intr(c1, skew, dmask))
-    base = [np.r_[c1.alpha_u, c1.alpha_v, c1.u0, c1.v0, c1.skew], np.r_[c2.alpha_u, c2.alpha_v, c2.u0, c2.v0, c2.skew]]
+    base = [
+        np.r_[c1.alpha_u, c1.alpha_v, c1.u0, c1.v0, c1.skew],
+        np.r_[c2.alpha_u, c2.alpha_v, c2.u0, c2.v0, c2.skew],
+    ]
     p0 = [] if fix_intrinsics else [_pack_intr(c1, skew, dmask), _pack_intr(c2, skew, dmask)]
-    p0 = np.concatenate(p0 + [matrix_to_rotvec(Rrel), Trel]
-                        + [np.r_[matrix_to_rotvec(R), t] for R, t in cal1.view_poses])
+    p0 = np.concatenate(
+        p0
+        + [matrix_to_rotvec(Rrel), Trel]
+        + [np.r_[matrix_to_rotvec(R), t] for R, t in cal1.view_poses]
+    )
 
     def unpack(p: NDArray):
         if fix_intrinsics:
@@ -761,10 +843,30 @@ def calibrate_stereo(
     i1, d1, i2, d2, Rr, Tr, ext, k = unpack(res.x)
     R1w = rotvec_to_matrix(ext[0, :3])
     t1w = ext[0, 3:]
-    cam1 = Camera(alpha_u=i1[0], alpha_v=i1[1], u0=i1[2], v0=i1[3], skew=i1[4], dist=d1, R=R1w, t=t1w,
-                  image_size=c1.image_size, name=c1.name)
-    cam2 = Camera(alpha_u=i2[0], alpha_v=i2[1], u0=i2[2], v0=i2[3], skew=i2[4], dist=d2, R=Rr @ R1w,
-                  t=Rr @ t1w + Tr, image_size=c2.image_size, name=c2.name)
+    cam1 = Camera(
+        alpha_u=i1[0],
+        alpha_v=i1[1],
+        u0=i1[2],
+        v0=i1[3],
+        skew=i1[4],
+        dist=d1,
+        R=R1w,
+        t=t1w,
+        image_size=c1.image_size,
+        name=c1.name,
+    )
+    cam2 = Camera(
+        alpha_u=i2[0],
+        alpha_v=i2[1],
+        u0=i2[2],
+        v0=i2[3],
+        skew=i2[4],
+        dist=d2,
+        R=Rr @ R1w,
+        t=Rr @ t1w + Tr,
+        image_size=c2.image_size,
+        name=c2.name,
+    )
     r = -res.fun.reshape(2, -1, 2)
     sig, _ = _sigma(res.jac, res.fun, k + 6)
     names = []
@@ -780,6 +882,14 @@ def calibrate_stereo(
         s1 = {n.split(".", 1)[1]: v for n, v in sigma.items() if n.startswith(c1.name + ".")}
         s2 = {n.split(".", 1)[1]: v for n, v in sigma.items() if n.startswith(c2.name + ".")}
     srms = rms(r.reshape(-1, 2))
-    calib = Calibration(cameras=(cam1, cam2), rms_px=(rms1, rms2), sigma=(s1, s2), stereo_rms_px=srms,
-                        world="board frame of view 1", method="board")
-    return StereoCalibration(calibration=calib, rms_px=srms, residuals=(r[0], r[1]), R=Rr, T=Tr, sigma=sigma)
+    calib = Calibration(
+        cameras=(cam1, cam2),
+        rms_px=(rms1, rms2),
+        sigma=(s1, s2),
+        stereo_rms_px=srms,
+        world="board frame of view 1",
+        method="board",
+    )
+    return StereoCalibration(
+        calibration=calib, rms_px=srms, residuals=(r[0], r[1]), R=Rr, T=Tr, sigma=sigma
+    )

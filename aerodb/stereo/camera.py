@@ -256,9 +256,7 @@ class Camera:
         )
 
     @classmethod
-    def from_euler(
-        cls, yaw: float, pitch: float, roll: float, t: ArrayLike, **kwargs
-    ) -> Camera:
+    def from_euler(cls, yaw: float, pitch: float, roll: float, t: ArrayLike, **kwargs) -> Camera:
         """Camera whose world→camera rotation has the given Euler angles [rad]."""
         return cls(R=euler_to_matrix(yaw, pitch, roll), t=t, **kwargs)
 

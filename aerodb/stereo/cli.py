@@ -36,8 +36,7 @@ def stereo() -> None:
     \b
     Example:
       aerodb stereo synth target recipe.toml --out synth/
-      aerodb stereo calibrate cube --image1 synth/camera1.tif --image2 synth/camera2.tif \\
-          --target synth/target.toml --picks synth/picks.toml --out calib.json
+      aerodb stereo calibrate cube --image1 synth/camera1.tif --image2 synth/camera2.tif --target synth/target.toml --picks synth/picks.toml --out calib.json
     """
 
 
@@ -71,15 +70,36 @@ def _emit(calib, as_json: bool, out: Path) -> None:
 
 
 @calibrate.command("cube")
-@click.option("--image1", type=click.Path(exists=True, dir_okay=False), required=True, help="Camera 1 image.")
-@click.option("--image2", type=click.Path(exists=True, dir_okay=False), required=True, help="Camera 2 image.")
-@click.option("--target", "target_path", type=click.Path(exists=True, dir_okay=False), required=True,
-              help="Target TOML (faces, square size in m).")
-@click.option("--picks", "picks_path", type=click.Path(exists=True, dir_okay=False), required=True,
-              help="Picks TOML: the four extreme inner corners of each face, per camera.")
-@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Calibration JSON to write.")
-@click.option("--distortion", type=_DIST, default="none", show_default=True,
-              help="Distortion coefficients to estimate (the paper: none).")
+@click.option(
+    "--image1", type=click.Path(exists=True, dir_okay=False), required=True, help="Camera 1 image."
+)
+@click.option(
+    "--image2", type=click.Path(exists=True, dir_okay=False), required=True, help="Camera 2 image."
+)
+@click.option(
+    "--target",
+    "target_path",
+    type=click.Path(exists=True, dir_okay=False),
+    required=True,
+    help="Target TOML (faces, square size in m).",
+)
+@click.option(
+    "--picks",
+    "picks_path",
+    type=click.Path(exists=True, dir_okay=False),
+    required=True,
+    help="Picks TOML: the four extreme inner corners of each face, per camera.",
+)
+@click.option(
+    "--out", type=click.Path(dir_okay=False), required=True, help="Calibration JSON to write."
+)
+@click.option(
+    "--distortion",
+    type=_DIST,
+    default="none",
+    show_default=True,
+    help="Distortion coefficients to estimate (the paper: none).",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
 def calibrate_cube_cmd(image1, image2, target_path, picks_path, out, distortion, as_json) -> None:
     """Calibrate from one image per camera of the 3-D cube target (the paper's method).
@@ -89,8 +109,7 @@ def calibrate_cube_cmd(image1, image2, target_path, picks_path, out, distortion,
 
     \b
     Example:
-      aerodb stereo calibrate cube --image1 c1.tif --image2 c2.tif \\
-          --target target.toml --picks picks.toml --out calib.json --json
+      aerodb stereo calibrate cube --image1 c1.tif --image2 c2.tif --target target.toml --picks picks.toml --out calib.json --json
     """
     from .calibfile import Calibration
     from .calibrate import calibrate_cube
@@ -101,18 +120,25 @@ def calibrate_cube_cmd(image1, image2, target_path, picks_path, out, distortion,
         target = load_target(target_path)
         picks = load_picks(picks_path)
         if len(picks.cameras) != 2:
-            raise PicksError(f"{picks_path}: expected two camera tables (image1, image2), got {list(picks.cameras)}")
+            raise PicksError(
+                f"{picks_path}: expected two camera tables (image1, image2), got {list(picks.cameras)}"
+            )
         cals = []
         for k, path in enumerate((image1, image2)):
             img = read_image(path)
-            cals.append(calibrate_cube(img, target, picks.for_camera(k), distortion=distortion,
-                                       name=picks.cameras[k]))
+            cals.append(
+                calibrate_cube(
+                    img, target, picks.for_camera(k), distortion=distortion, name=picks.cameras[k]
+                )
+            )
         allr = np.concatenate([c.residuals for c in cals])
         calib = Calibration(
-            cameras=tuple(c.camera for c in cals), rms_px=tuple(c.rms_px for c in cals),
+            cameras=tuple(c.camera for c in cals),
+            rms_px=tuple(c.rms_px for c in cals),
             sigma=tuple(dict(c.sigma) for c in cals),
             stereo_rms_px=float(np.sqrt(np.mean(np.sum(allr**2, axis=1)))),
-            world=f"target frame ({target.name})", method="cube",
+            world=f"target frame ({target.name})",
+            method="cube",
         )
         _emit(calib, as_json, Path(out))
     except AerodbError as exc:
@@ -127,17 +153,37 @@ def _glob(pattern: str, what: str) -> list[str]:
 
 
 @calibrate.command("board")
-@click.option("--cols", type=click.IntRange(2), required=True, help="Inner corners along the board's first side.")
-@click.option("--rows", type=click.IntRange(2), required=True, help="Inner corners along the other side.")
-@click.option("--square", type=click.FloatRange(min=0, min_open=True), required=True, help="Square side [m].")
+@click.option(
+    "--cols",
+    type=click.IntRange(2),
+    required=True,
+    help="Inner corners along the board's first side.",
+)
+@click.option(
+    "--rows", type=click.IntRange(2), required=True, help="Inner corners along the other side."
+)
+@click.option(
+    "--square", type=click.FloatRange(min=0, min_open=True), required=True, help="Square side [m]."
+)
 @click.option("--images1", required=True, help="Glob of camera 1's views (quote it).")
 @click.option("--images2", required=True, help="Glob of camera 2's views, paired by sorted name.")
-@click.option("--out", type=click.Path(dir_okay=False), required=True, help="Calibration JSON to write.")
-@click.option("--distortion", type=_DIST, default="full", show_default=True,
-              help="Distortion coefficients (full = OpenCV's k1 k2 p1 p2 k3).")
-@click.option("--refine-intrinsics", is_flag=True, help="Refine both cameras' intrinsics in the stereo fit.")
+@click.option(
+    "--out", type=click.Path(dir_okay=False), required=True, help="Calibration JSON to write."
+)
+@click.option(
+    "--distortion",
+    type=_DIST,
+    default="full",
+    show_default=True,
+    help="Distortion coefficients (full = OpenCV's k1 k2 p1 p2 k3).",
+)
+@click.option(
+    "--refine-intrinsics", is_flag=True, help="Refine both cameras' intrinsics in the stereo fit."
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the summary as JSON.")
-def calibrate_board_cmd(cols, rows, square, images1, images2, out, distortion, refine_intrinsics, as_json) -> None:
+def calibrate_board_cmd(
+    cols, rows, square, images1, images2, out, distortion, refine_intrinsics, as_json
+) -> None:
     """Calibrate from paired views of a planar checkerboard (Zhang + stereo).
 
     Views where either camera does not find the board are skipped (and
@@ -145,8 +191,7 @@ def calibrate_board_cmd(cols, rows, square, images1, images2, out, distortion, r
 
     \b
     Example:
-      aerodb stereo calibrate board --cols 9 --rows 6 --square 0.025 \\
-          --images1 'left*.jpg' --images2 'right*.jpg' --out calib.json
+      aerodb stereo calibrate board --cols 9 --rows 6 --square 0.025 --images1 'left*.jpg' --images2 'right*.jpg' --out calib.json
     """
     from .calibrate import calibrate_board, calibrate_stereo, check_image_sizes
     from .corners import find_checkerboard
@@ -155,11 +200,15 @@ def calibrate_board_cmd(cols, rows, square, images1, images2, out, distortion, r
 
     f1, f2 = _glob(images1, "--images1"), _glob(images2, "--images2")
     if len(f1) != len(f2):
-        raise click.BadParameter(f"{len(f1)} images for camera 1 but {len(f2)} for camera 2", param_hint="--images2")
+        raise click.BadParameter(
+            f"{len(f1)} images for camera 1 but {len(f2)} for camera 2", param_hint="--images2"
+        )
     try:
         obj = board_target(cols, rows, square).points()
         pts1, pts2, sizes1, sizes2 = [], [], [], []
-        with click.progressbar(list(zip(f1, f2, strict=True)), label="finding boards", file=sys.stderr) as bar:
+        with click.progressbar(
+            list(zip(f1, f2, strict=True)), label="finding boards", file=sys.stderr
+        ) as bar:
             for a, b in bar:
                 ia, ib = read_image(a), read_image(b)
                 sizes1.append((ia.shape[1], ia.shape[0]))
@@ -188,7 +237,9 @@ def _read_points_csv(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
         reader = csv.DictReader(fh)
         missing = [c for c in need if c not in (reader.fieldnames or [])]
         if missing:
-            raise InputFileError(p, f"missing column(s) {missing}; expected header {','.join(need)}", line=1)
+            raise InputFileError(
+                p, f"missing column(s) {missing}; expected header {','.join(need)}", line=1
+            )
         rows = list(reader)
     data = np.empty((len(rows), 6))
     for k, r in enumerate(rows):
@@ -200,12 +251,24 @@ def _read_points_csv(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 
 
 @stereo.command("triangulate")
-@click.option("--calib", "calib_path", type=click.Path(exists=True, dir_okay=False), required=True,
-              help="Calibration JSON with two cameras.")
+@click.option(
+    "--calib",
+    "calib_path",
+    type=click.Path(exists=True, dir_okay=False),
+    required=True,
+    help="Calibration JSON with two cameras.",
+)
 @click.argument("points", type=click.Path(exists=True, dir_okay=False))
-@click.option("--out", type=click.Path(dir_okay=False), required=True, help="CSV of 3-D points to write.")
-@click.option("--method", type=click.Choice(["linear", "optimal"]), default="linear", show_default=True,
-              help="linear = the paper's Eqs 9–11; optimal = minimum reprojection error.")
+@click.option(
+    "--out", type=click.Path(dir_okay=False), required=True, help="CSV of 3-D points to write."
+)
+@click.option(
+    "--method",
+    type=click.Choice(["linear", "optimal"]),
+    default="linear",
+    show_default=True,
+    help="linear = the paper's Eqs 9–11; optimal = minimum reprojection error.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print a summary as JSON.")
 def triangulate_cmd(calib_path, points, out, method, as_json) -> None:
     """Triangulate paired image points (CSV frame,marker,u1,v1,u2,v2 [px]).
@@ -230,13 +293,25 @@ def triangulate_cmd(calib_path, points, out, method, as_json) -> None:
         outp.parent.mkdir(parents=True, exist_ok=True)
         with outp.open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
-            w.writerow(["frame", "marker", "X", "Y", "Z", "residual_px", "reproj1_px", "reproj2_px"])
+            w.writerow(
+                ["frame", "marker", "X", "Y", "Z", "residual_px", "reproj1_px", "reproj2_px"]
+            )
             for k in range(len(frame)):
-                w.writerow([frame[k], marker[k], *(f"{x:.9g}" for x in tri.points[k]),
-                            f"{tri.residual_px[k]:.6g}", *(f"{x:.6g}" for x in tri.reprojection_px[k])])
-        summary = {"points": len(frame), "method": method,
-                   "median_residual_px": float(np.nanmedian(tri.residual_px)) if len(frame) else None,
-                   "out": str(outp)}
+                w.writerow(
+                    [
+                        frame[k],
+                        marker[k],
+                        *(f"{x:.9g}" for x in tri.points[k]),
+                        f"{tri.residual_px[k]:.6g}",
+                        *(f"{x:.6g}" for x in tri.reprojection_px[k]),
+                    ]
+                )
+        summary = {
+            "points": len(frame),
+            "method": method,
+            "median_residual_px": float(np.nanmedian(tri.residual_px)) if len(frame) else None,
+            "out": str(outp),
+        }
         click.echo(json.dumps(summary) if as_json else f"triangulated {len(frame)} points → {outp}")
     except AerodbError as exc:
         _fail(exc)
@@ -257,24 +332,45 @@ def _table(recipe: dict, key: str, known: set[str], source: str) -> dict:
         raise ConfigError(f"{source}: [{key}] must be a table")
     bad = set(t) - known
     if bad:
-        raise ConfigError(f"{source}: unknown key(s) {sorted(bad)} in [{key}]; known: {sorted(known)}")
+        raise ConfigError(
+            f"{source}: unknown key(s) {sorted(bad)} in [{key}]; known: {sorted(known)}"
+        )
     return t
 
 
 def _rig_and_sensor(recipe: dict, source: str, target_point, view_direction):
     from .synth import Sensor, stereo_rig
 
-    rig = _table(recipe, "rig", {"preset", "image_size", "pixel_pitch", "focal_length", "distance",
-                                 "angle_deg", "distortion"}, source)
+    rig = _table(
+        recipe,
+        "rig",
+        {
+            "preset",
+            "image_size",
+            "pixel_pitch",
+            "focal_length",
+            "distance",
+            "angle_deg",
+            "distortion",
+        },
+        source,
+    )
     if rig.get("preset", "paper") != "paper":
-        raise ConfigError(f"{source}: [rig].preset must be 'paper' (the only preset), got {rig['preset']!r}")
+        raise ConfigError(
+            f"{source}: [rig].preset must be 'paper' (the only preset), got {rig['preset']!r}"
+        )
     kw = {k: rig[k] for k in ("pixel_pitch", "focal_length", "distance", "angle_deg") if k in rig}
     if "image_size" in rig:
         kw["image_size"] = tuple(rig["image_size"])
     if "distortion" in rig:
         kw["dist"] = rig["distortion"]
     cams = stereo_rig(target=target_point, view_direction=view_direction, **kw)
-    sen = _table(recipe, "sensor", {"bits", "full_well_e", "read_noise_e", "blur_sigma_px", "supersample", "noise"}, source)
+    sen = _table(
+        recipe,
+        "sensor",
+        {"bits", "full_well_e", "read_noise_e", "blur_sigma_px", "supersample", "noise"},
+        source,
+    )
     try:
         sensor = Sensor(**sen)
     except (TypeError, ValueError) as exc:
@@ -345,10 +441,20 @@ def synth_target_cmd(recipe, out) -> None:
                     uv = cam.project(f.points())
                     for (i, j), (u, v) in zip(f.grid(), uv, strict=True):
                         w.writerow([cam.name, f.name, i, j, f"{u:.6f}", f"{v:.6f}"])
-                picks.append({f.name: cam.project(f.extreme_points())
-                              + rng.normal(0, float(tt.get("pick_noise_px", 1.0)), (4, 2)) for f in tg.faces})
-        (o / "picks.toml").write_text(picks_to_toml([c.name for c in cams], picks), encoding="utf-8")
-        save_calibration(Calibration(cameras=cams, world="target frame (truth)", method="synth"), o / "truth.json")
+                picks.append(
+                    {
+                        f.name: cam.project(f.extreme_points())
+                        + rng.normal(0, float(tt.get("pick_noise_px", 1.0)), (4, 2))
+                        for f in tg.faces
+                    }
+                )
+        (o / "picks.toml").write_text(
+            picks_to_toml([c.name for c in cams], picks), encoding="utf-8"
+        )
+        save_calibration(
+            Calibration(cameras=cams, world="target frame (truth)", method="synth"),
+            o / "truth.json",
+        )
         click.echo(f"wrote {o}")
     except AerodbError as exc:
         _fail(exc)
@@ -357,7 +463,9 @@ def synth_target_cmd(recipe, out) -> None:
 @synth.command("recording")
 @click.argument("recipe", type=click.Path(exists=True, dir_okay=False))
 @click.option("--out", type=click.Path(file_okay=False), required=True, help="Folder to write.")
-@click.option("--workers", type=click.IntRange(1), default=None, help="Processes (default: all cores).")
+@click.option(
+    "--workers", type=click.IntRange(1), default=None, help="Processes (default: all cores)."
+)
 def synth_recording_cmd(recipe, out, workers) -> None:
     """Render a recording of the marked body oscillating in pitch and yaw.
 
@@ -397,12 +505,32 @@ def synth_recording_cmd(recipe, out, workers) -> None:
         r = _recipe(recipe)
         b = _table(r, "body", {"calibre", "length", "nose_length"}, recipe)
         m = _table(r, "markers", {"stations", "per_ring", "kind", "radius"}, recipe)
-        mo = _table(r, "motion", {"frames", "rate_hz", "pitch_amplitude_deg", "yaw_amplitude_deg",
-                                  "frequency_hz", "decay_per_s", "roll_rate_deg_s"}, recipe)
-        body = BodyOfRevolution.ogive_cylinder(float(b.get("calibre", 0.04)), float(b.get("length", 0.2)),
-                                               float(b.get("nose_length", 0.08)))
-        markers = ring_markers(body, m.get("stations", [-0.06, -0.02, 0.02]), int(m.get("per_ring", 6)),
-                               m.get("kind", "secchi"), float(m.get("radius", 0.004)))
+        mo = _table(
+            r,
+            "motion",
+            {
+                "frames",
+                "rate_hz",
+                "pitch_amplitude_deg",
+                "yaw_amplitude_deg",
+                "frequency_hz",
+                "decay_per_s",
+                "roll_rate_deg_s",
+            },
+            recipe,
+        )
+        body = BodyOfRevolution.ogive_cylinder(
+            float(b.get("calibre", 0.04)),
+            float(b.get("length", 0.2)),
+            float(b.get("nose_length", 0.08)),
+        )
+        markers = ring_markers(
+            body,
+            m.get("stations", [-0.06, -0.02, 0.02]),
+            int(m.get("per_ring", 6)),
+            m.get("kind", "secchi"),
+            float(m.get("radius", 0.004)),
+        )
         cams, sensor = _rig_and_sensor(r, recipe, (0.0, 0.0, 0.0), (0.0, -1.0, 0.0))
         nf = int(mo.get("frames", 20))
         tt = np.arange(nf) / float(mo.get("rate_hz", 20000.0))
@@ -415,38 +543,64 @@ def synth_recording_cmd(recipe, out, workers) -> None:
         t = np.zeros((nf, 3))
         o = Path(out)
         o.mkdir(parents=True, exist_ok=True)
-        with cf.ProcessPoolExecutor(max_workers=workers) as ex, click.progressbar(
-            length=2 * nf, label="rendering", file=sys.stderr
-        ) as bar:
+        with (
+            cf.ProcessPoolExecutor(max_workers=workers) as ex,
+            click.progressbar(length=2 * nf, label="rendering", file=sys.stderr) as bar,
+        ):
             done = [0]
 
             def tick(k: int) -> None:
                 bar.update(k - done[0])
                 done[0] = k
 
-            frames = render_recording(cams, body, markers, R, t, sensor, seed=int(r.get("seed", 0)),
-                                      executor=ex, progress=tick)
+            frames = render_recording(
+                cams,
+                body,
+                markers,
+                R,
+                t,
+                sensor,
+                seed=int(r.get("seed", 0)),
+                executor=ex,
+                progress=tick,
+            )
         for k, cam in enumerate(cams):
             tifffile.imwrite(o / f"{cam.name}.tif", frames[k])
-        save_calibration(Calibration(cameras=cams, world="tunnel frame (truth)", method="synth"), o / "truth.json")
+        save_calibration(
+            Calibration(cameras=cams, world="tunnel frame (truth)", method="synth"),
+            o / "truth.json",
+        )
         _, uv, vis = marker_truth(cams, body, markers, R, t)
         with (o / "markers.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(["marker", "kind", "x", "y", "z", "radius"])
-            for i, (p, kd, rad) in enumerate(zip(markers.positions, markers.kinds, markers.radius, strict=True)):
+            for i, (p, kd, rad) in enumerate(
+                zip(markers.positions, markers.kinds, markers.radius, strict=True)
+            ):
                 w.writerow([i, kd, *(f"{x:.9g}" for x in p), f"{rad:.6g}"])
         with (o / "poses.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(["frame", "time_s", "yaw_rad", "pitch_rad", "roll_rad", "tx", "ty", "tz"])
             for f in range(nf):
-                w.writerow([f, f"{tt[f]:.9g}", f"{yaw[f]:.9g}", f"{pitch[f]:.9g}", f"{roll[f]:.9g}", *t[f]])
+                w.writerow(
+                    [f, f"{tt[f]:.9g}", f"{yaw[f]:.9g}", f"{pitch[f]:.9g}", f"{roll[f]:.9g}", *t[f]]
+                )
         with (o / "markers_truth.csv").open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(["frame", "marker", "camera", "u", "v", "visible"])
             for f in range(nf):
                 for i in range(len(markers)):
                     for k, cam in enumerate(cams):
-                        w.writerow([f, i, cam.name, f"{uv[f, i, k, 0]:.6f}", f"{uv[f, i, k, 1]:.6f}", int(vis[f, i, k])])
+                        w.writerow(
+                            [
+                                f,
+                                i,
+                                cam.name,
+                                f"{uv[f, i, k, 0]:.6f}",
+                                f"{uv[f, i, k, 1]:.6f}",
+                                int(vis[f, i, k]),
+                            ]
+                        )
         click.echo(f"wrote {o}")
     except AerodbError as exc:
         _fail(exc)

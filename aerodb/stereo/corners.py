@@ -62,7 +62,9 @@ def _as_image(image: ArrayLike) -> NDArray:
     return (img - lo) / (hi - lo) if hi > lo else np.zeros_like(img)
 
 
-def harris_response(image: ArrayLike, sigma_d: float = 1.0, sigma_i: float = 1.5, k: float = 0.04) -> NDArray:
+def harris_response(
+    image: ArrayLike, sigma_d: float = 1.0, sigma_i: float = 1.5, k: float = 0.04
+) -> NDArray:
     """Harris & Stephens corner response of a grey image.
 
     Parameters
@@ -165,7 +167,9 @@ def refine_corners(
     return _refine(_as_image(image), uv, half_window, max_iter, eps)
 
 
-def _refine(img: NDArray, uv: ArrayLike, half_window, max_iter: int = 40, eps: float = 1e-3) -> NDArray:
+def _refine(
+    img: NDArray, uv: ArrayLike, half_window, max_iter: int = 40, eps: float = 1e-3
+) -> NDArray:
     q0 = np.asarray(uv, dtype=float).reshape(-1, 2)
     K = len(q0)
     if K == 0:
@@ -183,7 +187,7 @@ def _refine_one_size(img: NDArray, q0: NDArray, w: int, max_iter: int, eps: floa
     oy, ox = np.meshgrid(r, r, indexing="ij")  # (2w+3)² grid, gradients on the inner (2w+1)²
     inner = (slice(1, -1), slice(1, -1))
     px, py = ox[inner], oy[inner]
-    weight = np.exp(-(px / w) ** 2 - (py / w) ** 2)
+    weight = np.exp(-((px / w) ** 2) - (py / w) ** 2)
     q = q0.copy()
     active = np.ones(len(q), bool)
     for _ in range(max_iter):
@@ -304,8 +308,12 @@ def homography(src: ArrayLike, dst: ArrayLike) -> NDArray:
     o = np.ones(len(a))
     A = np.concatenate(
         [
-            np.stack([a[:, 0], a[:, 1], o, z, z, z, -b[:, 0] * a[:, 0], -b[:, 0] * a[:, 1], -b[:, 0]], 1),
-            np.stack([z, z, z, a[:, 0], a[:, 1], o, -b[:, 1] * a[:, 0], -b[:, 1] * a[:, 1], -b[:, 1]], 1),
+            np.stack(
+                [a[:, 0], a[:, 1], o, z, z, z, -b[:, 0] * a[:, 0], -b[:, 0] * a[:, 1], -b[:, 0]], 1
+            ),
+            np.stack(
+                [z, z, z, a[:, 0], a[:, 1], o, -b[:, 1] * a[:, 0], -b[:, 1] * a[:, 1], -b[:, 1]], 1
+            ),
         ]
     )
     if len(A) < 9:  # 4 points: pad so that the reduced SVD still holds the null vector
@@ -501,7 +509,9 @@ class _Grower:
             # differ in colour; for a diagonal neighbour both points lie on edges
             a = p0 + 0.5 * (e1 + e)
             b = p0 + 0.5 * (e1 - e)
-            contrast = abs(float(_sample(self.img, np.array([a[0], b[0]]), np.array([a[1], b[1]])) @ [1, -1]))
+            contrast = abs(
+                float(_sample(self.img, np.array([a[0], b[0]]), np.array([a[1], b[1]])) @ [1, -1])
+            )
             if contrast > best:
                 n2, best = int(k), contrast
         if n2 is None:
@@ -541,7 +551,8 @@ class _Grower:
 
 def _side_alternation(img: NDArray, grid: NDArray) -> float:
     """Smallest, over the four sides, of the dark/light alternation of the squares
-    just outside a (rows, cols, 2) grid of inner corners (the board's outer squares)."""
+    just outside a (rows, cols, 2) grid of inner corners (the board's outer squares).
+    """
     # the squares inside must alternate too (a sheared labelling of the lattice,
     # with diagonals taken for neighbours, puts the cell centres on edges)
     centres = 0.25 * (grid[:-1, :-1] + grid[1:, :-1] + grid[:-1, 1:] + grid[1:, 1:])
@@ -659,7 +670,9 @@ def find_checkerboard(
                     if missing.any():
                         win = _fill(win, missing)
                     score = _side_alternation(img, win) * (1.0 - 0.1 * missing.sum())
-                    windows.append((score, win if (c, r) == (cols, rows) else win.transpose(1, 0, 2)))
+                    windows.append(
+                        (score, win if (c, r) == (cols, rows) else win.transpose(1, 0, 2))
+                    )
                     complete |= not missing.any() and score > 0.05
         if complete:
             break
@@ -674,7 +687,9 @@ def find_checkerboard(
     )
 
 
-def _final_refine(img: NDArray, grid: NDArray, half_window: int | None, radius: float) -> NDArray | None:
+def _final_refine(
+    img: NDArray, grid: NDArray, half_window: int | None, radius: float
+) -> NDArray | None:
     """Refine an oriented (rows, cols, 2) grid; None if its corners are not all X-junctions."""
     n = grid.shape[0] * grid.shape[1]
     if half_window is None:
@@ -699,7 +714,8 @@ def _final_refine(img: NDArray, grid: NDArray, half_window: int | None, radius: 
 
 def _fill(win: NDArray, missing: NDArray) -> NDArray:
     """Predict the missing corners of a (rows, cols, 2) grid from a homography of
-    the known corners within two squares of each."""
+    the known corners within two squares of each.
+    """
     win = win.copy()
     jj, ii = np.mgrid[: win.shape[0], : win.shape[1]]
     known = ~missing

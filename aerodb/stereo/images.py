@@ -61,7 +61,8 @@ def read_image(path: str | os.PathLike[str]) -> NDArray:
         img = (img[..., :3] @ np.array([0.299, 0.587, 0.114])).astype(img.dtype)
     if img.ndim != 2:
         raise InputFileError(
-            p, f"expected one 2-D grey image, got an array of shape {img.shape}",
+            p,
+            f"expected one 2-D grey image, got an array of shape {img.shape}",
             hint="split multi-page files into single frames",
         )
     return img

@@ -150,8 +150,16 @@ def stereo_rig(
         dr = d * np.cos(a) + np.cross(k, d) * np.sin(a) + k * (k @ d) * (1 - np.cos(a))
         cams.append(
             Camera.look_at(
-                c0 + distance * dr, c0, up, alpha_u=f, alpha_v=f, u0=(w - 1) / 2, v0=(h - 1) / 2,
-                image_size=(w, h), dist=np.zeros(5) if dist is None else dist, name=f"camera{i + 1}",
+                c0 + distance * dr,
+                c0,
+                up,
+                alpha_u=f,
+                alpha_v=f,
+                u0=(w - 1) / 2,
+                v0=(h - 1) / 2,
+                image_size=(w, h),
+                dist=np.zeros(5) if dist is None else dist,
+                name=f"camera{i + 1}",
             )
         )
     return cams[0], cams[1]
@@ -163,7 +171,9 @@ def paper_rig(**overrides) -> tuple[Camera, Camera]:
 
 
 # --------------------------------------------------------------- ray casting
-def _render(camera: Camera, shade, sensor: Sensor, rng: np.random.Generator, chunk: int = 2**21) -> NDArray:
+def _render(
+    camera: Camera, shade, sensor: Sensor, rng: np.random.Generator, chunk: int = 2**21
+) -> NDArray:
     """Pixel means of the scene radiance, adaptively supersampled.
 
     A first pass traces 2 × 2 rays per pixel; pixels whose rays disagree
@@ -198,7 +208,11 @@ def _render(camera: Camera, shade, sensor: Sensor, rng: np.random.Generator, chu
     a = np.array([-0.25, 0.25])
     gu, gv = (x.ravel() for x in np.meshgrid(a, a))
     for k in range(0, len(uu), per):
-        d = camera.rays(np.stack([(uu[k : k + per, None] + gu).ravel(), (vv[k : k + per, None] + gv).ravel()], -1))
+        d = camera.rays(
+            np.stack(
+                [(uu[k : k + per, None] + gu).ravel(), (vv[k : k + per, None] + gv).ravel()], -1
+            )
+        )
         d /= np.linalg.norm(d, axis=1, keepdims=True)
         first[k : k + per] = shade(C, d).reshape(-1, 4)
     img = first.mean(axis=1)
@@ -229,7 +243,14 @@ def _shade_target(target: Target, background: float):
             cu, cv = (C - f.origin) @ f.u, (C - f.origin) @ f.v
             a = (cu + lam * (dx * f.u[0] + dy * f.u[1] + dz * f.u[2])) / f.square
             b = (cv + lam * (dx * f.v[0] + dy * f.v[1] + dz * f.v[2])) / f.square
-            hit = (lam > 0) & (lam < best) & (a >= 0) & (a < f.squares[0]) & (b >= 0) & (b < f.squares[1])
+            hit = (
+                (lam > 0)
+                & (lam < best)
+                & (a >= 0)
+                & (a < f.squares[0])
+                & (b >= 0)
+                & (b < f.squares[1])
+            )
             parity = (np.floor(a[hit]).astype(int) + np.floor(b[hit]).astype(int)) % 2
             dark_first = f.first == "dark"
             val[hit] = np.where((parity == 0) == dark_first, DARK, LIGHT)
@@ -287,7 +308,13 @@ class BodyOfRevolution:
     def __post_init__(self) -> None:
         x = np.asarray(self.x, float)
         r = np.asarray(self.r, float)
-        if x.ndim != 1 or x.shape != r.shape or len(x) < 2 or np.any(np.diff(x) <= 0) or np.any(r < 0):
+        if (
+            x.ndim != 1
+            or x.shape != r.shape
+            or len(x) < 2
+            or np.any(np.diff(x) <= 0)
+            or np.any(r < 0)
+        ):
             msg = "BodyOfRevolution: x must increase, r ≥ 0, same length ≥ 2"
             raise ValueError(msg)
         object.__setattr__(self, "x", x)
@@ -295,8 +322,12 @@ class BodyOfRevolution:
 
     @classmethod
     def ogive_cylinder(
-        cls, calibre: float = 0.040, length: float = 0.200, nose_length: float = 0.080,
-        cg_from_base: float | None = None, n_nose: int = 16,
+        cls,
+        calibre: float = 0.040,
+        length: float = 0.200,
+        nose_length: float = 0.080,
+        cg_from_base: float | None = None,
+        n_nose: int = 16,
     ) -> BodyOfRevolution:
         """Tangent-ogive nose on a cylinder; body origin at the CG (default mid-length)."""
         R = calibre / 2
@@ -335,7 +366,14 @@ class BodyOfRevolution:
             with np.errstate(divide="ignore", invalid="ignore"):
                 for lam in ((-B - sq) / (2 * A), (-B + sq) / (2 * A)):
                     xs = o[:, 0] + lam * d[:, 0]
-                    good = ok & (lam > 0) & (xs >= x0) & (xs <= x1) & (c0 + c1 * lam >= 0) & (lam < best)
+                    good = (
+                        ok
+                        & (lam > 0)
+                        & (xs >= x0)
+                        & (xs <= x1)
+                        & (c0 + c1 * lam >= 0)
+                        & (lam < best)
+                    )
                     best[good] = lam[good]
         for xe, re in ((self.x[0], self.r[0]), (self.x[-1], self.r[-1])):  # flat end caps
             if re <= 0:
@@ -350,7 +388,8 @@ class BodyOfRevolution:
     def surface_frame(self, points: ArrayLike) -> tuple[NDArray, NDArray, NDArray, NDArray]:
         """Project body-frame points radially onto the surface; return them with
         the outward normal, the meridian tangent (towards the nose) and the
-        circumferential direction, each (N, 3)."""
+        circumferential direction, each (N, 3).
+        """
         p = np.atleast_2d(np.asarray(points, float))
         rho = np.hypot(p[:, 1], p[:, 2])
         if np.any(rho <= 0):
@@ -397,15 +436,21 @@ class Markers:
             raise ValueError(msg)
         object.__setattr__(self, "positions", p)
         object.__setattr__(self, "kinds", kinds)
-        object.__setattr__(self, "radius", np.broadcast_to(np.asarray(self.radius, float), (len(p),)).copy())
+        object.__setattr__(
+            self, "radius", np.broadcast_to(np.asarray(self.radius, float), (len(p),)).copy()
+        )
 
     def __len__(self) -> int:
         return len(self.positions)
 
 
 def ring_markers(
-    body: BodyOfRevolution, stations: Sequence[float], per_ring: int = 6, kind: str = "secchi",
-    radius: float = 0.004, stagger: bool = True,
+    body: BodyOfRevolution,
+    stations: Sequence[float],
+    per_ring: int = 6,
+    kind: str = "secchi",
+    radius: float = 0.004,
+    stagger: bool = True,
 ) -> Markers:
     """Markers in rings at axial stations [m] of the body frame, ``per_ring`` each."""
     pos = []
@@ -440,7 +485,9 @@ def _shade_body(body: BodyOfRevolution, markers: Markers, R: NDArray, t: NDArray
         v = np.full(len(idx), BODY)
         for m in range(len(markers)):
             dm = p - c[m]
-            inside = (np.einsum("ij,ij->i", dm, dm) < markers.radius[m] ** 2) & (dm @ n[m] > -markers.radius[m])
+            inside = (np.einsum("ij,ij->i", dm, dm) < markers.radius[m] ** 2) & (
+                dm @ n[m] > -markers.radius[m]
+            )
             if not inside.any():
                 continue
             if secchi[m]:
@@ -476,7 +523,11 @@ def render_body(
 
 
 def marker_truth(
-    cameras: Sequence[Camera], body: BodyOfRevolution, markers: Markers, R: ArrayLike, t: ArrayLike,
+    cameras: Sequence[Camera],
+    body: BodyOfRevolution,
+    markers: Markers,
+    R: ArrayLike,
+    t: ArrayLike,
 ) -> tuple[NDArray, NDArray, NDArray]:
     """True marker centres: world points and image positions per frame and camera.
 
@@ -556,7 +607,8 @@ def render_recording(
     t = np.asarray(t, float).reshape(-1, 3)
     jobs = [
         (cam, body, markers, R[f], t[f], sensor, (seed, c, f))
-        for c, cam in enumerate(cameras) for f in range(len(R))
+        for c, cam in enumerate(cameras)
+        for f in range(len(R))
     ]
     own = executor is None
     ex = cf.ProcessPoolExecutor() if own else executor

@@ -232,8 +232,14 @@ def target_from_dict(data: Mapping[str, Any], source: str = "<target>") -> Targe
             raise ConfigError(f"{where}: missing key(s) {missing}")
         u = _vec(f["u"], f"{where}.u")
         v = _vec(f["v"], f"{where}.v")
-        if abs(np.linalg.norm(u) - 1) > 1e-9 or abs(np.linalg.norm(v) - 1) > 1e-9 or abs(u @ v) > 1e-9:
-            raise ConfigError(f"{where}: u and v must be orthonormal, got u={u.tolist()}, v={v.tolist()}")
+        if (
+            abs(np.linalg.norm(u) - 1) > 1e-9
+            or abs(np.linalg.norm(v) - 1) > 1e-9
+            or abs(u @ v) > 1e-9
+        ):
+            raise ConfigError(
+                f"{where}: u and v must be orthonormal, got u={u.tolist()}, v={v.tolist()}"
+            )
         sqs = f["squares"]
         if (
             not isinstance(sqs, list)
@@ -245,7 +251,15 @@ def target_from_dict(data: Mapping[str, Any], source: str = "<target>") -> Targe
         if first not in ("dark", "light"):
             raise ConfigError(f"{where}.first: expected 'dark' or 'light', got {first!r}")
         faces.append(
-            Face(str(f["name"]), _vec(f["origin"], f"{where}.origin"), u, v, (sqs[0], sqs[1]), float(sq), first)
+            Face(
+                str(f["name"]),
+                _vec(f["origin"], f"{where}.origin"),
+                u,
+                v,
+                (sqs[0], sqs[1]),
+                float(sq),
+                first,
+            )
         )
     names = [f.name for f in faces]
     if len(set(names)) != len(names):
@@ -287,7 +301,7 @@ def target_to_toml(target: Target) -> str:
     if len(sq) != 1:
         msg = "target_to_toml: all faces must share one square size"
         raise ValueError(msg)
-    lines = [f'name = "{target.name}"', "length_unit = \"m\"", f"square = {_fmt(sq.pop())}", ""]
+    lines = [f'name = "{target.name}"', 'length_unit = "m"', f"square = {_fmt(sq.pop())}", ""]
     for f in target.faces:
         lines += [
             "[[faces]]",

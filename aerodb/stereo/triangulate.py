@@ -72,7 +72,9 @@ def _check(cameras: Sequence[Camera], uv: Sequence[ArrayLike]) -> list[NDArray]:
         msg = f"triangulation needs at least 2 cameras, got {len(cameras)}"
         raise TriangulationError(msg)
     if len(uv) != len(cameras):
-        msg = f"got {len(uv)} arrays of image points for {len(cameras)} cameras; pass one per camera"
+        msg = (
+            f"got {len(uv)} arrays of image points for {len(cameras)} cameras; pass one per camera"
+        )
         raise TriangulationError(msg)
     arrs = [np.asarray(a, dtype=float) for a in uv]
     shape = arrs[0].shape
@@ -129,11 +131,11 @@ def _linear(cameras: Sequence[Camera], uv: list[NDArray]) -> NDArray:
     return np.mean(np.asarray(centres) + s[..., None] * D, axis=-2)
 
 
-def _optimal(
-    cameras: Sequence[Camera], uv: list[NDArray], X0: NDArray, iterations: int
-) -> NDArray:
+def _optimal(cameras: Sequence[Camera], uv: list[NDArray], X0: NDArray, iterations: int) -> NDArray:
     # observations as undistorted pixels of each camera's distortion-free twin
-    obs = [c.undistort_pixels(u) if c.has_distortion else u for c, u in zip(cameras, uv, strict=True)]
+    obs = [
+        c.undistort_pixels(u) if c.has_distortion else u for c, u in zip(cameras, uv, strict=True)
+    ]
     X = X0.copy()
     for _ in range(iterations):
         # normal equations JᵀJ·dX = Jᵀr, the 6 distinct entries of JᵀJ kept apart
@@ -172,10 +174,17 @@ def _optimal(
         c33 = a11 * a22 - a12 * a12
         det = a11 * c11 + a12 * c12 + a13 * c13
         with np.errstate(divide="ignore", invalid="ignore"):
-            step = np.stack(
-                [c11 * b1 + c12 * b2 + c13 * b3, c12 * b1 + c22 * b2 + c23 * b3, c13 * b1 + c23 * b2 + c33 * b3],
-                axis=-1,
-            ) / det[..., None]
+            step = (
+                np.stack(
+                    [
+                        c11 * b1 + c12 * b2 + c13 * b3,
+                        c12 * b1 + c22 * b2 + c23 * b3,
+                        c13 * b1 + c23 * b2 + c33 * b3,
+                    ],
+                    axis=-1,
+                )
+                / det[..., None]
+            )
         X = X - step
         # Gauss–Newton from the midpoint converges quadratically: stop at 1e-9 of the scale
         if not np.nanmax(np.abs(step), initial=0.0) > 1e-9 * np.nanmax(np.abs(X), initial=1.0):

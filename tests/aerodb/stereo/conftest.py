@@ -22,19 +22,27 @@ def cube():
 @pytest.fixture(scope="session")
 def small_rig():
     """Two 384² cameras (32 µm pixels, 105 mm) 1.2 m from the cube, 30° apart."""
-    return stereo_rig(image_size=(384, 384), pixel_pitch=32e-6, target=(0.35 * L,) * 3,
-                      view_direction=(1.0, 1.0, 1.0))
+    return stereo_rig(
+        image_size=(384, 384),
+        pixel_pitch=32e-6,
+        target=(0.35 * L,) * 3,
+        view_direction=(1.0, 1.0, 1.0),
+    )
 
 
 @pytest.fixture(scope="session")
 def cube_images(small_rig, cube):
     """12-bit renders of the cube in both cameras (noise and 0.7 px blur)."""
-    return [render_target(cam, cube, Sensor(bits=12), seed=(7, k)) for k, cam in enumerate(small_rig)]
+    return [
+        render_target(cam, cube, Sensor(bits=12), seed=(7, k)) for k, cam in enumerate(small_rig)
+    ]
 
 
 @pytest.fixture(scope="session")
 def cube_picks(small_rig, cube):
     """True extreme corners of each face, with 1 px of 'manual' pick noise."""
     rng = np.random.default_rng(5)
-    return [{f.name: cam.project(f.extreme_points()) + rng.normal(0, 1.0, (4, 2)) for f in cube.faces}
-            for cam in small_rig]
+    return [
+        {f.name: cam.project(f.extreme_points()) + rng.normal(0, 1.0, (4, 2)) for f in cube.faces}
+        for cam in small_rig
+    ]

@@ -10,8 +10,13 @@ from aerodb.stereo.synth import paper_rig
 
 def test_round_trip(tmp_path):
     c1, c2 = paper_rig(dist=[0.01, -0.002, 0, 0, 0])
-    cal = Calibration(cameras=(c1, c2), rms_px=(0.1, 0.2), sigma=({"alpha_u": 1.5}, {}),
-                      stereo_rms_px=0.15, method="synth")
+    cal = Calibration(
+        cameras=(c1, c2),
+        rms_px=(0.1, 0.2),
+        sigma=({"alpha_u": 1.5}, {}),
+        stereo_rms_px=0.15,
+        method="synth",
+    )
     p = save_calibration(cal, tmp_path / "calib.json")
     back = load_calibration(p)
     for a, b in zip(cal.cameras, back.cameras, strict=True):
@@ -35,8 +40,21 @@ def _write(tmp_path, data):
 
 def test_malformed(tmp_path):
     c1, _ = paper_rig()
-    good = json.loads(json.dumps({"cameras": [{"name": "a", "image_size": [10, 10], "K": c1.K.tolist(),
-                                              "R": c1.R.tolist(), "t": c1.t.tolist()}]}))
+    good = json.loads(
+        json.dumps(
+            {
+                "cameras": [
+                    {
+                        "name": "a",
+                        "image_size": [10, 10],
+                        "K": c1.K.tolist(),
+                        "R": c1.R.tolist(),
+                        "t": c1.t.tolist(),
+                    }
+                ]
+            }
+        )
+    )
     with pytest.raises(InputFileError, match="line 1"):
         load_calibration(_write(tmp_path, "{"))
     with pytest.raises(InputFileError, match="cannot read"):

@@ -53,8 +53,14 @@ def test_dlt_and_rq_exact(paper_cube):
 def test_cube_exact_corners_recover_every_parameter(paper_cube, distortion):
     """Acceptance: exact corners -> every parameter to 1e-6 relative."""
     tg, (cam, _) = paper_cube
-    dist = {"none": [0] * 5, "radial": [-0.08, 0.05, 0, 0, 0], "full": [-0.08, 0.05, 4e-4, -3e-4, 0.01]}
-    cam = cam.with_(dist=np.array(dist[distortion], float), alpha_v=cam.alpha_v * 1.003, u0=520.3, v0=498.7)
+    dist = {
+        "none": [0] * 5,
+        "radial": [-0.08, 0.05, 0, 0, 0],
+        "full": [-0.08, 0.05, 4e-4, -3e-4, 0.01],
+    }
+    cam = cam.with_(
+        dist=np.array(dist[distortion], float), alpha_v=cam.alpha_v * 1.003, u0=520.3, v0=498.7
+    )
     X = tg.points()
     res = calibrate_points(X, cam.project(X), cam.image_size, distortion=distortion)
     c = res.camera
@@ -69,7 +75,9 @@ def test_cube_exact_corners_recover_every_parameter(paper_cube, distortion):
             assert _rel(c.dist[i], cam.dist[i]) < 1e-6
     from aerodb.stereo.camera import distort
 
-    g = np.stack(np.meshgrid(np.linspace(-0.1, 0.1, 21), np.linspace(-0.1, 0.1, 21)), -1).reshape(-1, 2)
+    g = np.stack(np.meshgrid(np.linspace(-0.1, 0.1, 21), np.linspace(-0.1, 0.1, 21)), -1).reshape(
+        -1, 2
+    )
     assert np.max(np.abs(distort(g, c.dist) - distort(g, cam.dist))) * cam.alpha_u < 1e-6
     assert res.rms_px < 1e-6
 
@@ -107,18 +115,42 @@ def test_cube_rendered_calibration(small_rig, cube, cube_images, cube_picks):
         assert r.rms_px < 0.06
         assert _rel(r.camera.alpha_u, cam.alpha_u) < 2e-3
         assert np.linalg.norm(r.camera.center - cam.center) < 2e-3 * np.linalg.norm(cam.center)
-        assert set(r.sigma) >= {"alpha_u", "alpha_v", "u0", "v0", "rx", "tx", "yaw", "pitch", "roll"}
+        assert set(r.sigma) >= {
+            "alpha_u",
+            "alpha_v",
+            "u0",
+            "v0",
+            "rx",
+            "tx",
+            "yaw",
+            "pitch",
+            "roll",
+        }
         assert r.residuals.shape == (cube.n_points, 2)
 
 
 def test_board_exact_and_stereo():
     board = board_target(9, 6, 0.025)
-    cam1 = Camera(alpha_u=800, alpha_v=805, u0=321, v0=239, image_size=(640, 480),
-                  dist=[-0.2, 0.08, 1e-3, -5e-4, 0.0], name="c1")
+    cam1 = Camera(
+        alpha_u=800,
+        alpha_v=805,
+        u0=321,
+        v0=239,
+        image_size=(640, 480),
+        dist=[-0.2, 0.08, 1e-3, -5e-4, 0.0],
+        name="c1",
+    )
     Rrel = euler_to_matrix(0.25, 0.02, -0.01)
     Trel = np.array([-0.3, 0.01, 0.02])
-    cam2 = Camera(alpha_u=790, alpha_v=792, u0=315, v0=245, image_size=(640, 480),
-                  dist=[-0.18, 0.05, 0, 0, 0.01], name="c2")
+    cam2 = Camera(
+        alpha_u=790,
+        alpha_v=792,
+        u0=315,
+        v0=245,
+        image_size=(640, 480),
+        dist=[-0.18, 0.05, 0, 0, 0.01],
+        name="c2",
+    )
     rng = np.random.default_rng(3)
     x1, x2, poses = [], [], []
     X = board.points()
@@ -144,8 +176,9 @@ def test_board_exact_and_stereo():
     cal = st.calibration
     # world = board in view 0: camera 1's pose is view 0's
     np.testing.assert_allclose(cal.cameras[0].R, poses[0][0], atol=1e-8)
-    np.testing.assert_allclose(cal.cameras[1].center - cal.cameras[0].center,
-                               -(poses[0][0].T @ Rrel.T @ Trel), atol=1e-8)
+    np.testing.assert_allclose(
+        cal.cameras[1].center - cal.cameras[0].center, -(poses[0][0].T @ Rrel.T @ Trel), atol=1e-8
+    )
 
 
 # ----------------------------------------------------------- bad input
@@ -168,7 +201,9 @@ def test_lm_not_converging(paper_cube):
     tg, (cam, _) = paper_cube
     X = tg.points()
     x = cam.project(X) + np.random.default_rng(0).normal(0, 0.5, (len(X), 2))
-    with pytest.raises(CalibrationConvergenceError, match="did not converge.*raise the evaluation limit"):
+    with pytest.raises(
+        CalibrationConvergenceError, match="did not converge.*raise the evaluation limit"
+    ):
         calibrate_points(X, x, cam.image_size, distortion="full", max_nfev=3)
 
 
@@ -192,7 +227,9 @@ def test_face_not_found_in_calibration(small_rig, cube, cube_images, cube_picks)
 
 def test_images_of_different_sizes():
     assert check_image_sizes([(640, 480)] * 3, "camera 1") == (640, 480)
-    with pytest.raises(ImageSizeError, match=r"camera 1: images of different sizes \[\(320, 240\), \(640, 480\)\]"):
+    with pytest.raises(
+        ImageSizeError, match=r"camera 1: images of different sizes \[\(320, 240\), \(640, 480\)\]"
+    ):
         check_image_sizes([(640, 480), (320, 240)], "camera 1")
 
 

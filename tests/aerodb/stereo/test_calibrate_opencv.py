@@ -53,7 +53,9 @@ def _opencv(files, win):
     O = [objp] * len(L)
     r1, K1, d1, _, _ = cv2.calibrateCamera(O, L, SIZE, None, None)
     r2, K2, d2, _, _ = cv2.calibrateCamera(O, R, SIZE, None, None)
-    rs, *_, T, _, _ = cv2.stereoCalibrate(O, L, R, K1, d1, K2, d2, SIZE, flags=cv2.CALIB_FIX_INTRINSIC)
+    rs, *_, T, _, _ = cv2.stereoCalibrate(
+        O, L, R, K1, d1, K2, d2, SIZE, flags=cv2.CALIB_FIX_INTRINSIC
+    )
     return {"rms": (r1, r2), "K": (K1, K2), "stereo_rms": rs, "baseline": float(np.linalg.norm(T))}
 
 
@@ -110,8 +112,17 @@ def test_same_corners_same_answer_as_opencv(ours):
     np.testing.assert_allclose(c1.camera.K, K1, rtol=1e-5)
     np.testing.assert_allclose(c2.camera.K, K2, rtol=1e-5)
     np.testing.assert_allclose(c1.camera.dist, d1.ravel(), atol=1e-4)
-    rs, *_, Rr, T, _, _ = cv2.stereoCalibrate(O, L, R, c1.camera.K, c1.camera.dist.copy(), c2.camera.K,
-                                              c2.camera.dist.copy(), SIZE, flags=cv2.CALIB_FIX_INTRINSIC)
+    rs, *_, Rr, T, _, _ = cv2.stereoCalibrate(
+        O,
+        L,
+        R,
+        c1.camera.K,
+        c1.camera.dist.copy(),
+        c2.camera.K,
+        c2.camera.dist.copy(),
+        SIZE,
+        flags=cv2.CALIB_FIX_INTRINSIC,
+    )
     assert st.rms_px == pytest.approx(rs, rel=1e-4)
     np.testing.assert_allclose(st.T, T.ravel(), rtol=1e-4, atol=1e-5)
     np.testing.assert_allclose(st.R, Rr, atol=1e-5)

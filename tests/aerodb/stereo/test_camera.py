@@ -11,8 +11,16 @@ DIST = np.array([-0.29, 0.11, 0.0013, -0.0004, 0.04])
 @pytest.fixture
 def cam():
     R = euler_to_matrix(0.3, -0.2, 0.1)
-    return Camera(alpha_u=800.0, alpha_v=790.0, u0=320.5, v0=239.0, R=R, t=[0.1, -0.05, 2.0],
-                  image_size=(640, 480), dist=DIST)
+    return Camera(
+        alpha_u=800.0,
+        alpha_v=790.0,
+        u0=320.5,
+        v0=239.0,
+        R=R,
+        t=[0.1, -0.05, 2.0],
+        image_size=(640, 480),
+        dist=DIST,
+    )
 
 
 def test_projection_matches_opencv(cam):
@@ -52,7 +60,12 @@ def test_rays_pass_through_points(cam):
     d = cam.rays(cam.project(X))
     v = X - cam.center
     cross = np.cross(d, v)
-    assert np.max(np.linalg.norm(cross, axis=1) / np.linalg.norm(v, axis=1) / np.linalg.norm(d, axis=1)) < 1e-9
+    assert (
+        np.max(
+            np.linalg.norm(cross, axis=1) / np.linalg.norm(v, axis=1) / np.linalg.norm(d, axis=1)
+        )
+        < 1e-9
+    )
 
 
 def test_look_at_and_euler():

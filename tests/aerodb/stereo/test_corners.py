@@ -97,8 +97,15 @@ def test_find_checkerboard_rendered():
     """A 9×6 board in a rendered view: found, ordered like board_target, and within
     0.07 px RMS of the truth (squares of ~18 px: the half-window is 4 px on the rim)."""
     board = board_target(9, 6, 0.02)
-    cam, _ = stereo_rig(image_size=(320, 240), pixel_pitch=110e-6, target=(0.1, 0.07, 0),
-                        view_direction=(0.3, -0.2, -1.0), up=(0, -1, 0), distance=1.0, angle_deg=0)
+    cam, _ = stereo_rig(
+        image_size=(320, 240),
+        pixel_pitch=110e-6,
+        target=(0.1, 0.07, 0),
+        view_direction=(0.3, -0.2, -1.0),
+        up=(0, -1, 0),
+        distance=1.0,
+        angle_deg=0,
+    )
     img = render_target(cam, board, Sensor(bits=12), seed=1, background=0.95)
     c = find_checkerboard(img, 9, 6)
     truth = cam.project(board.points())

@@ -51,8 +51,13 @@ def test_photon_and_read_noise(small_rig, cube):
 
 
 def test_distorted_render_corners_match_projection(cube):
-    cam, _ = stereo_rig(image_size=(384, 384), pixel_pitch=32e-6, target=(0.028,) * 3,
-                        view_direction=(1.0, 1.0, 1.0), dist=[-3.0, 20.0, 0.002, -0.001, 0.0])
+    cam, _ = stereo_rig(
+        image_size=(384, 384),
+        pixel_pitch=32e-6,
+        target=(0.028,) * 3,
+        view_direction=(1.0, 1.0, 1.0),
+        dist=[-3.0, 20.0, 0.002, -0.001, 0.0],
+    )
     img = render_target(cam, cube, Sensor(bits=12), seed=4)
     cand = harris_corners(img, min_distance=2, threshold_rel=0.001)
     errs = []
@@ -61,7 +66,9 @@ def test_distorted_render_corners_match_projection(cube):
         errs.append(fc.uv - cam.project(f.points()[fc.index]))
     e = np.concatenate(errs)
     # the distortion moves the corners by pixels, the render puts them where project() says
-    shift = np.abs(cam.project(cube.points()) - cam.with_(dist=np.zeros(5)).project(cube.points())).max()
+    shift = np.abs(
+        cam.project(cube.points()) - cam.with_(dist=np.zeros(5)).project(cube.points())
+    ).max()
     assert shift > 1.0
     assert np.sqrt(np.mean(np.sum(e**2, axis=1))) < 0.06
 
@@ -72,7 +79,9 @@ def test_secchi_and_dot_markers_at_truth(body_rig, body):
     toward = -cam.center / np.linalg.norm(cam.center)  # from the camera towards the model
     phi = np.arctan2(-toward[2], -toward[1])  # azimuth of the body side facing the camera
     r = body.radius(0.0)
-    pos = np.array([[-0.03, r * np.cos(phi), r * np.sin(phi)], [0.03, r * np.cos(phi), r * np.sin(phi)]])
+    pos = np.array(
+        [[-0.03, r * np.cos(phi), r * np.sin(phi)], [0.03, r * np.cos(phi), r * np.sin(phi)]]
+    )
     mk = Markers(positions=pos, kinds=("secchi", "dot"), radius=0.006)
     R, t = np.eye(3), np.zeros(3)
     img = render_body(cam, body, mk, R, t, Sensor(bits=12), seed=1).astype(float)
@@ -102,13 +111,17 @@ def test_recording_through_executor_is_deterministic(body_rig, body):
     mk = ring_markers(body, [-0.05, 0.0, 0.05], per_ring=4, kind="secchi", radius=0.005)
     R = euler_to_matrix(np.array([0.0, 0.01]), np.array([0.02, -0.01]), np.array([0.0, 0.3]))
     t = np.zeros((2, 3))
-    cams = [c.with_(image_size=(96, 96), u0=47.5, v0=47.5, alpha_u=c.alpha_u / 4, alpha_v=c.alpha_v / 4)
-            for c in body_rig]
+    cams = [
+        c.with_(image_size=(96, 96), u0=47.5, v0=47.5, alpha_u=c.alpha_u / 4, alpha_v=c.alpha_v / 4)
+        for c in body_rig
+    ]
     s = Sensor(bits=8, supersample=3)
     with cf.ThreadPoolExecutor(2) as ex:
         rec = render_recording(cams, body, mk, R, t, s, seed=9, executor=ex)
     assert rec.shape == (2, 2, 96, 96) and rec.dtype == np.uint8
-    np.testing.assert_array_equal(rec[1, 0], render_body(cams[1], body, mk, R[0], t[0], s, seed=(9, 1, 0)))
+    np.testing.assert_array_equal(
+        rec[1, 0], render_body(cams[1], body, mk, R[0], t[0], s, seed=(9, 1, 0))
+    )
     assert not np.array_equal(rec[0, 0], rec[0, 1])  # the body moved
 
 

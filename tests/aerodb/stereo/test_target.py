@@ -22,8 +22,10 @@ def test_cube_geometry():
         np.testing.assert_array_equal(p[:, axis], 0)
         assert p.max() == pytest.approx(0.07) and np.sort(np.unique(p))[1] == pytest.approx(0.01)
     assert np.linalg.matrix_rank(pts - pts.mean(0)) == 3  # not coplanar
-    np.testing.assert_allclose(t.face("floor").extreme_points(), [[0.01, 0.01, 0], [0.07, 0.01, 0],
-                                                                  [0.07, 0.07, 0], [0.01, 0.07, 0]])
+    np.testing.assert_allclose(
+        t.face("floor").extreme_points(),
+        [[0.01, 0.01, 0], [0.07, 0.01, 0], [0.07, 0.07, 0], [0.01, 0.07, 0]],
+    )
 
 
 def test_board_ordering():
@@ -43,7 +45,10 @@ def test_target_toml_round_trip(tmp_path):
 
 
 def test_picks_round_trip(tmp_path):
-    pk = [{"floor": np.arange(8.0).reshape(4, 2), "wall_x": np.ones((4, 2))}, {"floor": np.zeros((4, 2))}]
+    pk = [
+        {"floor": np.arange(8.0).reshape(4, 2), "wall_x": np.ones((4, 2))},
+        {"floor": np.zeros((4, 2))},
+    ]
     path = tmp_path / "p.toml"
     path.write_text(picks_to_toml(["cam1", "cam2"], pk))
     back = load_picks(path)
@@ -58,11 +63,18 @@ def test_picks_round_trip(tmp_path):
     [
         ("square = -1\n[[faces]]\n", "'square' must be a positive number"),
         ("square = 0.01\n", r"needs at least one \[\[faces\]\]"),
-        ("square = 0.01\n[[faces]]\nname='a'\norigin=[0,0,0]\nu=[1,0,0]\nv=[1,0,0]\nsquares=[4,4]\n",
-         "orthonormal"),
-        ("square = 0.01\n[[faces]]\nname='a'\norigin=[0,0,0]\nu=[1,0,0]\nv=[0,1,0]\nsquares=[1,4]\n",
-         "two integers ≥ 2"),
-        ("square = 0.01\n[[faces]]\nname='a'\nu=[1,0,0]\nv=[0,1,0]\nsquares=[4,4]\n", r"missing key\(s\) \['origin'\]"),
+        (
+            "square = 0.01\n[[faces]]\nname='a'\norigin=[0,0,0]\nu=[1,0,0]\nv=[1,0,0]\nsquares=[4,4]\n",
+            "orthonormal",
+        ),
+        (
+            "square = 0.01\n[[faces]]\nname='a'\norigin=[0,0,0]\nu=[1,0,0]\nv=[0,1,0]\nsquares=[1,4]\n",
+            "two integers ≥ 2",
+        ),
+        (
+            "square = 0.01\n[[faces]]\nname='a'\nu=[1,0,0]\nv=[0,1,0]\nsquares=[4,4]\n",
+            r"missing key\(s\) \['origin'\]",
+        ),
         ("square = 0.01\ncolour = 'red'\n", "unknown key"),
     ],
 )

@@ -95,8 +95,10 @@ def test_error_matches_first_order_propagation_at_paper_setup(rig):
     for k in range(3):
         d = np.zeros(3)
         d[k] = 1e-6
-        J[:, k] = (np.r_[c1.project((X0 + d)[None])[0], c2.project((X0 + d)[None])[0]]
-                   - np.r_[c1.project((X0 - d)[None])[0], c2.project((X0 - d)[None])[0]]) / 2e-6
+        J[:, k] = (
+            np.r_[c1.project((X0 + d)[None])[0], c2.project((X0 + d)[None])[0]]
+            - np.r_[c1.project((X0 - d)[None])[0], c2.project((X0 - d)[None])[0]]
+        ) / 2e-6
     cov_ml = sigma**2 * np.linalg.inv(J.T @ J)
     cov_lin = _first_order_cov(lambda u: _eq11(c1, c2, u[None, :2], u[None, 2:])[0], uv0, sigma)
     for method, cov in (("optimal", cov_ml), ("linear", cov_lin)):

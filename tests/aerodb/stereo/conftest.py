@@ -1,4 +1,5 @@
-"""Fixtures of the stereo tests: a small synthetic rig, the cube target, rendered views."""
+"""Fixtures of the stereo tests: a seeded generator, a small synthetic rig, the cube target,
+rendered views."""
 
 from __future__ import annotations
 
@@ -46,3 +47,9 @@ def cube_picks(small_rig, cube):
         {f.name: cam.project(f.extreme_points()) + rng.normal(0, 1.0, (4, 2)) for f in cube.faces}
         for cam in small_rig
     ]
+
+
+@pytest.fixture
+def rng() -> np.random.Generator:
+    """A seeded generator (each test gets the same stream)."""
+    return np.random.default_rng(20240506)

@@ -51,36 +51,33 @@ def main() -> None:
         for c in cams
     ]
     for k, (cam, img, pk) in enumerate(zip(cams, imgs, picks, strict=True)):
-        t_full, res = timed(lambda: calibrate_cube(img, tg, pk))
-        X, x = res.object_points, res.image_points
-        t_fit, _ = timed(lambda: calibrate_points(X, x, cam.image_size))
-        K0 = decompose_projection(dlt(X, x))[0]
-        K0[0, 1] = 0.0  # OpenCV has no skew
+        report(k, cam, img, pk, tg)
 
-        def opencv():
-            return cv2.calibrateCamera(
-                [X.astype(np.float32)],
-                [x.astype(np.float32)],
-                cam.image_size,
-                K0.copy(),
-                np.zeros(5),
-                flags=cv2.CALIB_USE_INTRINSIC_GUESS
-                | cv2.CALIB_FIX_K1
-                | cv2.CALIB_FIX_K2
-                | cv2.CALIB_FIX_K3
-                | cv2.CALIB_ZERO_TANGENT_DIST,
-            )
 
-        t_cv, cv = timed(opencv)
-        print(
-            f"camera {k + 1}: {len(X)} corners, RMS ours {res.rms_px:.4f} px, OpenCV {cv[0]:.4f} px; "
-            f"alpha_u ours {res.camera.alpha_u:.2f}, OpenCV {cv[1][0, 0]:.2f}, truth {cam.alpha_u:.2f}"
-        )
-        print(f"  ours calibrate_cube (detect + DLT + LM)   {t_full:7.3f} s")
-        print(f"  ours DLT + RQ + LM on the corners         {t_fit:7.3f} s")
-        print(
-            f"  OpenCV calibrateCamera (given our DLT K)  {t_cv:7.3f} s   ratio ours/OpenCV = {t_fit / t_cv:.2f}"
-        )
+def report(k, cam, img, pk, tg) -> None:
+    t_full, res = timed(lambda: calibrate_cube(img, tg, pk))
+    X, x = res.object_points, res.image_points
+    t_fit, _ = timed(lambda: calibrate_points(X, x, cam.image_size))
+    K0 = decompose_projection(dlt(X, x))[0]
+    K0[0, 1] = 0.0  # OpenCV has no skew
+    fixed = (
+        cv2.CALIB_USE_INTRINSIC_GUESS
+        | cv2.CALIB_FIX_K1
+        | cv2.CALIB_FIX_K2
+        | cv2.CALIB_FIX_K3
+        | cv2.CALIB_ZERO_TANGENT_DIST
+    )
+    X32, x32 = [X.astype(np.float32)], [x.astype(np.float32)]
+    t_cv, cv = timed(
+        lambda: cv2.calibrateCamera(X32, x32, cam.image_size, K0.copy(), np.zeros(5), flags=fixed)
+    )
+    print(
+        f"camera {k + 1}: {len(X)} corners, RMS ours {res.rms_px:.4f} px, OpenCV {cv[0]:.4f} px; "
+        f"alpha_u ours {res.camera.alpha_u:.2f}, OpenCV {cv[1][0, 0]:.2f}, truth {cam.alpha_u:.2f}"
+    )
+    print(f"  ours calibrate_cube (detect + DLT + LM)   {t_full:7.3f} s")
+    print(f"  ours DLT + RQ + LM on the corners         {t_fit:7.3f} s")
+    print(f"  OpenCV calibrateCamera (our DLT K given)  {t_cv:7.3f} s   ratio {t_fit / t_cv:.2f}")
 
 
 if __name__ == "__main__":

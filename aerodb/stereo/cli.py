@@ -36,7 +36,8 @@ def stereo() -> None:
     \b
     Example:
       aerodb stereo synth target recipe.toml --out synth/
-      aerodb stereo calibrate cube --image1 synth/camera1.tif --image2 synth/camera2.tif --target synth/target.toml --picks synth/picks.toml --out calib.json
+      cd synth && aerodb stereo calibrate cube --image1 camera1.tif --image2 camera2.tif \\
+        --target target.toml --picks picks.toml --out calib.json
     """
 
 
@@ -109,7 +110,8 @@ def calibrate_cube_cmd(image1, image2, target_path, picks_path, out, distortion,
 
     \b
     Example:
-      aerodb stereo calibrate cube --image1 c1.tif --image2 c2.tif --target target.toml --picks picks.toml --out calib.json --json
+      aerodb stereo calibrate cube --image1 c1.tif --image2 c2.tif --target target.toml \\
+        --picks picks.toml --out calib.json --json
     """
     from .calibfile import Calibration
     from .calibrate import calibrate_cube
@@ -121,7 +123,8 @@ def calibrate_cube_cmd(image1, image2, target_path, picks_path, out, distortion,
         picks = load_picks(picks_path)
         if len(picks.cameras) != 2:
             raise PicksError(
-                f"{picks_path}: expected two camera tables (image1, image2), got {list(picks.cameras)}"
+                f"{picks_path}: expected two camera tables (image1, image2), "
+                f"got {list(picks.cameras)}"
             )
         cals = []
         for k, path in enumerate((image1, image2)):
@@ -191,7 +194,8 @@ def calibrate_board_cmd(
 
     \b
     Example:
-      aerodb stereo calibrate board --cols 9 --rows 6 --square 0.025 --images1 'left*.jpg' --images2 'right*.jpg' --out calib.json
+      aerodb stereo calibrate board --cols 9 --rows 6 --square 0.025 \\
+        --images1 'left*.jpg' --images2 'right*.jpg' --out calib.json
     """
     from .calibrate import calibrate_board, calibrate_stereo, check_image_sizes
     from .corners import find_checkerboard
@@ -495,16 +499,15 @@ def synth_recording_cmd(recipe, out, workers) -> None:
     """
     import concurrent.futures as cf
 
-    import tifffile
-
     from .calibfile import Calibration, save_calibration
+    from .imageseq import write_multipage_tiff
     from .rotations import euler_to_matrix
-    from .synth import BodyOfRevolution, marker_truth, render_recording, ring_markers
+    from .synth import BodyOfRevolution, Markers, marker_truth, render_recording, ring_markers
 
     try:
         r = _recipe(recipe)
         b = _table(r, "body", {"calibre", "length", "nose_length"}, recipe)
-        m = _table(r, "markers", {"stations", "per_ring", "kind", "radius"}, recipe)
+        m = _table(r, "markers", {"stations", "per_ring", "kind", "radius", "layout"}, recipe)
         mo = _table(
             r,
             "motion",
@@ -524,16 +527,25 @@ def synth_recording_cmd(recipe, out, workers) -> None:
             float(b.get("length", 0.2)),
             float(b.get("nose_length", 0.08)),
         )
-        markers = ring_markers(
-            body,
-            m.get("stations", [-0.06, -0.02, 0.02]),
-            int(m.get("per_ring", 6)),
-            m.get("kind", "secchi"),
-            float(m.get("radius", 0.004)),
-        )
+        if "layout" in m:  # a marker layout file (aerodb.stereo.layout), body frame
+            from .layout import read_layout
+
+            lp = Path(m["layout"])
+            markers = Markers.from_layout(
+                read_layout(lp if lp.is_absolute() else Path(recipe).parent / lp)
+            )
+        else:
+            markers = ring_markers(
+                body,
+                m.get("stations", [-0.06, -0.02, 0.02]),
+                int(m.get("per_ring", 6)),
+                m.get("kind", "secchi"),
+                float(m.get("radius", 0.004)),
+            )
         cams, sensor = _rig_and_sensor(r, recipe, (0.0, 0.0, 0.0), (0.0, -1.0, 0.0))
         nf = int(mo.get("frames", 20))
-        tt = np.arange(nf) / float(mo.get("rate_hz", 20000.0))
+        rate = float(mo.get("rate_hz", 20000.0))
+        tt = np.arange(nf) / rate
         env = np.exp(-float(mo.get("decay_per_s", 10.0)) * tt)
         om = 2 * np.pi * float(mo.get("frequency_hz", 29.6))
         pitch = np.radians(float(mo.get("pitch_amplitude_deg", 2.0))) * env * np.cos(om * tt)
@@ -565,7 +577,7 @@ def synth_recording_cmd(recipe, out, workers) -> None:
                 progress=tick,
             )
         for k, cam in enumerate(cams):
-            tifffile.imwrite(o / f"{cam.name}.tif", frames[k])
+            write_multipage_tiff(frames[k], o / f"{cam.name}.tif", fps=rate)
         save_calibration(
             Calibration(cameras=cams, world="tunnel frame (truth)", method="synth"),
             o / "truth.json",

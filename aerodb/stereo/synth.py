@@ -130,7 +130,8 @@ def stereo_rig(
     ``view_direction`` points from the target towards the middle of the rig;
     the cameras sit at ±angle/2 from it, rotated about the part of ``up``
     normal to it (camera 1 on the negative side), so the optical axes are
-    ``angle_deg`` apart and the baseline is ``2·distance·sin(angle/2)``.  α_u = α_v = focal_length / pixel_pitch, principal point
+    ``angle_deg`` apart and the baseline is ``2·distance·sin(angle/2)``.
+    α_u = α_v = focal_length / pixel_pitch, principal point
     at the image centre.
     """
     w, h = image_size
@@ -442,6 +443,17 @@ class Markers:
 
     def __len__(self) -> int:
         return len(self.positions)
+
+    @classmethod
+    def from_layout(cls, layout, default_radius: float = 0.004) -> Markers:
+        """Markers of a :class:`aerodb.stereo.layout.MarkerLayout` (positions, kinds;
+        radius = half the layout's ``size_m`` where given).
+        """
+        size = layout.size_m
+        r = np.full(len(layout.kinds), default_radius)
+        if size is not None:
+            r = np.where(np.isfinite(size), 0.5 * np.asarray(size, float), default_radius)
+        return cls(positions=np.asarray(layout.xyz_m, float), kinds=tuple(layout.kinds), radius=r)
 
 
 def ring_markers(

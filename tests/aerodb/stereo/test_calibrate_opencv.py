@@ -50,11 +50,11 @@ def _opencv(files, win):
         R.append(out[1])
     objp = np.zeros((54, 3), np.float32)
     objp[:, :2] = np.mgrid[0:9, 0:6].T.reshape(-1, 2)  # OpenCV's own ordering of its corners
-    O = [objp] * len(L)
-    r1, K1, d1, _, _ = cv2.calibrateCamera(O, L, SIZE, None, None)
-    r2, K2, d2, _, _ = cv2.calibrateCamera(O, R, SIZE, None, None)
+    objs = [objp] * len(L)
+    r1, K1, d1, _, _ = cv2.calibrateCamera(objs, L, SIZE, None, None)
+    r2, K2, d2, _, _ = cv2.calibrateCamera(objs, R, SIZE, None, None)
     rs, *_, T, _, _ = cv2.stereoCalibrate(
-        O, L, R, K1, d1, K2, d2, SIZE, flags=cv2.CALIB_FIX_INTRINSIC
+        objs, L, R, K1, d1, K2, d2, SIZE, flags=cv2.CALIB_FIX_INTRINSIC
     )
     return {"rms": (r1, r2), "K": (K1, K2), "stereo_rms": rs, "baseline": float(np.linalg.norm(T))}
 
@@ -102,18 +102,18 @@ def test_same_corners_same_answer_as_opencv(ours):
     """Like for like: OpenCV's calibrateCamera / stereoCalibrate on *our* corners give
     our calibration (the models and the definitions of RMS are the same)."""
     pts, c1, c2, st = ours
-    O = [OBJ.astype(np.float32)] * len(pts)
+    objs = [OBJ.astype(np.float32)] * len(pts)
     L = [p[0].astype(np.float32) for p in pts]
     R = [p[1].astype(np.float32) for p in pts]
-    r1, K1, d1, _, _ = cv2.calibrateCamera(O, L, SIZE, None, None)
-    r2, K2, d2, _, _ = cv2.calibrateCamera(O, R, SIZE, None, None)
+    r1, K1, d1, _, _ = cv2.calibrateCamera(objs, L, SIZE, None, None)
+    r2, K2, d2, _, _ = cv2.calibrateCamera(objs, R, SIZE, None, None)
     assert c1.rms_px == pytest.approx(r1, rel=1e-5)
     assert c2.rms_px == pytest.approx(r2, rel=1e-5)
     np.testing.assert_allclose(c1.camera.K, K1, rtol=1e-5)
     np.testing.assert_allclose(c2.camera.K, K2, rtol=1e-5)
     np.testing.assert_allclose(c1.camera.dist, d1.ravel(), atol=1e-4)
     rs, *_, Rr, T, _, _ = cv2.stereoCalibrate(
-        O,
+        objs,
         L,
         R,
         c1.camera.K,

@@ -148,3 +148,17 @@ def test_paper_setup_render_corners():
             errs.append(fc.uv - cam.project(f.points()[fc.index]))
     e = np.concatenate(errs)
     assert np.sqrt(np.mean(np.sum(e**2, axis=1))) < 0.05
+
+
+def test_markers_from_a_layout(body):
+    """A marker layout (aerodb.stereo.layout) plugs into the renderer's truth."""
+    from aerodb.stereo.layout import revolution_layout
+
+    st = np.array([-0.05, 0.0, 0.01])  # on the cylinder (the ogive starts at x = 0.02 m)
+    lay = revolution_layout(st, body.radius(st), [0, 90, 180, 270], kind="dot", size_m=0.008)
+    mk = Markers.from_layout(lay)
+    assert len(mk) == 12 and set(mk.kinds) == {"dot"}
+    np.testing.assert_allclose(mk.radius, 0.004)
+    c, n, _, _ = body.surface_frame(mk.positions)
+    np.testing.assert_allclose(c, lay.xyz_m, atol=1e-12)  # already on the surface
+    np.testing.assert_allclose(n, lay.normals, atol=1e-12)

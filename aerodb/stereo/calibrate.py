@@ -261,7 +261,7 @@ def decompose_projection(P: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
     return K / lam, R, t
 
 
-def _sigma(J: NDArray, resid: NDArray, n_keep: int | None = None) -> NDArray:
+def _sigma(J: NDArray, resid: NDArray, n_keep: int | None = None) -> tuple[NDArray, NDArray]:
     m, n = J.shape
     dof = max(m - n, 1)
     s2 = float(resid @ resid) / dof
@@ -481,14 +481,14 @@ def detect_cube_corners(
             f"camera {name!r}: picks for {len(picks)} face(s); one view needs at least two faces "
             "of the 3-D target (the DLT needs non-coplanar points)"
         )
-    for face, pts in picks.items():
+    for face_name, pts in picks.items():
         p = np.asarray(pts, float)
         outside = ~(
             (p[:, 0] >= -0.5) & (p[:, 0] <= w - 0.5) & (p[:, 1] >= -0.5) & (p[:, 1] <= h - 0.5)
         )
         if outside.any():
             raise PicksError(
-                f"camera {name!r}, face {face!r}: pick(s) {np.nonzero(outside)[0].tolist()} "
+                f"camera {name!r}, face {face_name!r}: pick(s) {np.nonzero(outside)[0].tolist()} "
                 f"{p[outside].tolist()} lie outside the {w}x{h} image; picks are (u, v) pixels "
                 "with (0, 0) the centre of the top-left pixel"
             )
@@ -809,9 +809,9 @@ def calibrate_stereo(
         np.r_[c1.alpha_u, c1.alpha_v, c1.u0, c1.v0, c1.skew],
         np.r_[c2.alpha_u, c2.alpha_v, c2.u0, c2.v0, c2.skew],
     ]
-    p0 = [] if fix_intrinsics else [_pack_intr(c1, skew, dmask), _pack_intr(c2, skew, dmask)]
+    parts = [] if fix_intrinsics else [_pack_intr(c1, skew, dmask), _pack_intr(c2, skew, dmask)]
     p0 = np.concatenate(
-        p0
+        parts
         + [matrix_to_rotvec(Rrel), Trel]
         + [np.r_[matrix_to_rotvec(R), t] for R, t in cal1.view_poses]
     )

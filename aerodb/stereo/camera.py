@@ -155,6 +155,13 @@ def undistort(xy_d: NDArray, dist: ArrayLike, *, iterations: int = 20) -> NDArra
     return out
 
 
+def _rotate(X: NDArray, R: NDArray) -> NDArray:
+    """``X @ R.T`` for (..., 3) points, column by column: numpy's matmul of a tall
+    (N, 3) array by a 3×3 one is several times slower than three fused products."""
+    x, y, z = X[..., 0:1], X[..., 1:2], X[..., 2:3]
+    return x * R[:, 0] + y * R[:, 1] + z * R[:, 2]
+
+
 def _as_points(points: ArrayLike, name: str, dim: int) -> NDArray:
     arr = np.asarray(points, dtype=float)
     if arr.ndim < 1 or arr.shape[-1] != dim:
@@ -322,7 +329,7 @@ class Camera:
     def to_camera(self, points: ArrayLike) -> NDArray:
         """World points (..., 3) [m] → camera-frame points (..., 3) (Eq 1)."""
         X = _as_points(points, "points", 3)
-        return X @ self.R.T + self.t
+        return _rotate(X, self.R) + self.t
 
     def project(self, points: ArrayLike) -> NDArray:
         """Pixel coordinates of world points (Eq 5 plus distortion).
@@ -369,8 +376,9 @@ class Camera:
     def rays(self, uv: ArrayLike) -> NDArray:
         """World-frame directions (..., 3) of the rays through pixels ``uv`` (not unit)."""
         xy = self.pixels_to_normalized(uv)
-        d = np.concatenate([xy, np.ones(xy.shape[:-1] + (1,))], axis=-1)
-        return d @ self.R  # Rᵀ·d for row vectors
+        x, y = xy[..., 0:1], xy[..., 1:2]
+        R = self.R
+        return x * R[0] + y * R[1] + R[2]  # Rᵀ·(x, y, 1), elementwise (faster than matmul here)
 
     def in_image(self, uv: ArrayLike, margin: float = 0.0) -> NDArray[np.bool_]:
         """True where pixel coordinates fall inside the image (pixel edges at −½, w − ½)."""

@@ -623,7 +623,7 @@ def render_recording(
         for f in range(len(R))
     ]
     own = executor is None
-    ex = cf.ProcessPoolExecutor() if own else executor
+    ex: cf.Executor = cf.ProcessPoolExecutor() if executor is None else executor
     try:
         frames = []
         for k, img in enumerate(ex.map(_frame_job, jobs)):

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import TriangulationError
-from .camera import Camera
+from .camera import Camera, _rotate
 
 __all__ = ["Triangulation", "TriangulationMethod", "triangulate"]
 
@@ -142,7 +142,7 @@ def _optimal(cameras: Sequence[Camera], uv: list[NDArray], X0: NDArray, iteratio
         a11 = a12 = a13 = a22 = a23 = a33 = b1 = b2 = b3 = 0.0
         for cam, o in zip(cameras, obs, strict=True):
             R = cam.R
-            xc = X @ R.T + cam.t
+            xc = _rotate(X, R) + cam.t
             iz = 1.0 / xc[..., 2]
             x = xc[..., 0] * iz
             y = xc[..., 1] * iz

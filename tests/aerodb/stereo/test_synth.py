@@ -58,7 +58,7 @@ def test_distorted_render_corners_match_projection(cube):
         view_direction=(1.0, 1.0, 1.0),
         dist=[-3.0, 20.0, 0.002, -0.001, 0.0],
     )
-    img = render_target(cam, cube, Sensor(bits=12), seed=4)
+    img = render_target(cam, cube, Sensor(bits=12, supersample=5), seed=4)
     cand = harris_corners(img, min_distance=2, threshold_rel=0.001)
     errs = []
     for f in cube.faces:

@@ -36,7 +36,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ..errors import TriangulationError
-from .camera import Camera, _rotate
+from .camera import Camera
 
 __all__ = ["Triangulation", "TriangulationMethod", "triangulate"]
 
@@ -96,6 +96,57 @@ def _directions(cam: Camera, uv: NDArray) -> NDArray:
     return cam.rays(uv)
 
 
+def _normalized(cam: Camera, uv: NDArray) -> tuple[NDArray, NDArray]:
+    """Ideal normalised coordinates (x, y) as two contiguous arrays."""
+    if cam.has_distortion:
+        xy = cam.pixels_to_normalized(uv)
+        return np.ascontiguousarray(xy[..., 0]), np.ascontiguousarray(xy[..., 1])
+    y = (uv[..., 1] - cam.v0) * (1.0 / cam.alpha_v)
+    x = (uv[..., 0] - cam.u0 - cam.skew * y) * (1.0 / cam.alpha_u)
+    return x, y
+
+
+def _linear2(c1: Camera, c2: Camera, uv1: NDArray, uv2: NDArray) -> tuple[NDArray, ...]:
+    """Eq 11 for two cameras on component arrays (one pass per term, no (N, 3) temporaries)."""
+    C1, C2 = c1.center, c2.center
+    cbar = 0.5 * (C1 + C2)
+    dirs = []
+    for cam, uv in ((c1, uv1), (c2, uv2)):
+        x, y = _normalized(cam, uv)
+        R = cam.R
+        dirs.append([x * R[0, k] + y * R[1, k] + R[2, k] for k in range(3)])  # Rᵀ·(x, y, 1)
+    a, b = dirs
+    aa = a[0] * a[0] + a[1] * a[1] + a[2] * a[2]
+    bb = b[0] * b[0] + b[1] * b[1] + b[2] * b[2]
+    ab = a[0] * b[0] + a[1] * b[1] + a[2] * b[2]
+    d1, d2 = C1 - cbar, C2 - cbar
+    ca = a[0] * d1[0] + a[1] * d1[1] + a[2] * d1[2]
+    cb = b[0] * d2[0] + b[1] * d2[1] + b[2] * d2[2]
+    # M s = r with M = [[-aa/2, ab/2], [ab/2, -bb/2]] (Schur complement of HᵀH)
+    det = 0.25 * (aa * bb - ab * ab)
+    with np.errstate(divide="ignore", invalid="ignore"):
+        inv = np.where(det > 1e-12 * aa * bb, 1.0 / det, np.nan)
+        s1 = (-0.5 * bb * ca - 0.5 * ab * cb) * inv
+        s2 = (-0.5 * aa * cb - 0.5 * ab * ca) * inv
+    return tuple(0.5 * (C1[k] + C2[k] + s1 * a[k] + s2 * b[k]) for k in range(3))
+
+
+def _reprojection(cam: Camera, X: tuple[NDArray, ...], uv: NDArray) -> NDArray:
+    """Distance [px] between observed points and the projections of X (components)."""
+    R, t = cam.R, cam.t
+    xc, yc, zc = (R[i, 0] * X[0] + R[i, 1] * X[1] + R[i, 2] * X[2] + t[i] for i in range(3))
+    with np.errstate(divide="ignore", invalid="ignore"):
+        iz = np.where(zc > 0, 1.0 / zc, np.nan)
+    x, y = xc * iz, yc * iz
+    if cam.has_distortion:
+        pu = cam.normalized_to_pixels(np.stack([x, y], axis=-1))
+        du, dv = pu[..., 0] - uv[..., 0], pu[..., 1] - uv[..., 1]
+    else:
+        du = cam.alpha_u * x + cam.skew * y + cam.u0 - uv[..., 0]
+        dv = cam.alpha_v * y + cam.v0 - uv[..., 1]
+    return np.sqrt(du * du + dv * dv)
+
+
 def _linear(cameras: Sequence[Camera], uv: list[NDArray]) -> NDArray:
     n = len(cameras)
     centres = [c.center for c in cameras]
@@ -131,23 +182,26 @@ def _linear(cameras: Sequence[Camera], uv: list[NDArray]) -> NDArray:
     return np.mean(np.asarray(centres) + s[..., None] * D, axis=-2)
 
 
-def _optimal(cameras: Sequence[Camera], uv: list[NDArray], X0: NDArray, iterations: int) -> NDArray:
+def _optimal(
+    cameras: Sequence[Camera], uv: list[NDArray], X0: tuple[NDArray, ...], iterations: int
+) -> tuple[NDArray, ...]:
     # observations as undistorted pixels of each camera's distortion-free twin
-    obs = [
-        c.undistort_pixels(u) if c.has_distortion else u for c, u in zip(cameras, uv, strict=True)
-    ]
-    X = X0.copy()
+    obs = []
+    for c, u in zip(cameras, uv, strict=True):
+        o = c.undistort_pixels(u) if c.has_distortion else u
+        obs.append((np.ascontiguousarray(o[..., 0]), np.ascontiguousarray(o[..., 1])))
+    X = list(X0)
     for _ in range(iterations):
         # normal equations JᵀJ·dX = Jᵀr, the 6 distinct entries of JᵀJ kept apart
         a11 = a12 = a13 = a22 = a23 = a33 = b1 = b2 = b3 = 0.0
-        for cam, o in zip(cameras, obs, strict=True):
-            R = cam.R
-            xc = _rotate(X, R) + cam.t
-            iz = 1.0 / xc[..., 2]
-            x = xc[..., 0] * iz
-            y = xc[..., 1] * iz
-            ru = cam.alpha_u * x + cam.skew * y + cam.u0 - o[..., 0]
-            rv = cam.alpha_v * y + cam.v0 - o[..., 1]
+        for cam, (ou, ov) in zip(cameras, obs, strict=True):
+            R, t = cam.R, cam.t
+            xc, yc, zc = (R[i, 0] * X[0] + R[i, 1] * X[1] + R[i, 2] * X[2] + t[i] for i in range(3))
+            iz = 1.0 / zc
+            x = xc * iz
+            y = yc * iz
+            ru = cam.alpha_u * x + cam.skew * y + cam.u0 - ou
+            rv = cam.alpha_v * y + cam.v0 - ov
             # d(u, v)/dX = d(u, v)/dX_c · R, with d(u)/dX_c = (α_u, s, −α_u·x − s·y)/Z
             fu = cam.alpha_u * iz
             su = cam.skew * iz
@@ -172,24 +226,20 @@ def _optimal(cameras: Sequence[Camera], uv: list[NDArray], X0: NDArray, iteratio
         c22 = a11 * a33 - a13 * a13
         c23 = a12 * a13 - a11 * a23
         c33 = a11 * a22 - a12 * a12
-        det = a11 * c11 + a12 * c12 + a13 * c13
         with np.errstate(divide="ignore", invalid="ignore"):
+            idet = 1.0 / (a11 * c11 + a12 * c12 + a13 * c13)
             step = (
-                np.stack(
-                    [
-                        c11 * b1 + c12 * b2 + c13 * b3,
-                        c12 * b1 + c22 * b2 + c23 * b3,
-                        c13 * b1 + c23 * b2 + c33 * b3,
-                    ],
-                    axis=-1,
-                )
-                / det[..., None]
+                (c11 * b1 + c12 * b2 + c13 * b3) * idet,
+                (c12 * b1 + c22 * b2 + c23 * b3) * idet,
+                (c13 * b1 + c23 * b2 + c33 * b3) * idet,
             )
-        X = X - step
+        X = [X[k] - step[k] for k in range(3)]
         # Gauss–Newton from the midpoint converges quadratically: stop at 1e-9 of the scale
-        if not np.nanmax(np.abs(step), initial=0.0) > 1e-9 * np.nanmax(np.abs(X), initial=1.0):
+        big = max(np.nanmax(np.abs(s_), initial=0.0) for s_ in step)
+        scale = max(np.nanmax(np.abs(x_), initial=1.0) for x_ in X)
+        if not big > 1e-9 * scale:
             break
-    return X
+    return tuple(X)
 
 
 def triangulate(
@@ -230,12 +280,16 @@ def triangulate(
     if method not in ("linear", "optimal"):
         msg = f"Bad triangulation method {method!r}: expected 'linear' or 'optimal'."
         raise TriangulationError(msg)
-    X = _linear(cameras, arrs)
+    if len(cameras) == 2:
+        comps = _linear2(cameras[0], cameras[1], arrs[0], arrs[1])
+    else:
+        X = _linear(cameras, arrs)
+        comps = tuple(np.ascontiguousarray(X[..., k]) for k in range(3))
     if method == "optimal":
-        X = _optimal(cameras, arrs, X, iterations)
+        comps = _optimal(cameras, arrs, comps, iterations)
+    X = np.stack(comps, axis=-1)
     reproj = np.stack(
-        [np.linalg.norm(c.project(X) - u, axis=-1) for c, u in zip(cameras, arrs, strict=True)],
-        axis=-1,
+        [_reprojection(c, comps, u) for c, u in zip(cameras, arrs, strict=True)], axis=-1
     )
     resid = np.sqrt(np.mean(reproj**2, axis=-1))
     return Triangulation(points=X, reprojection_px=reproj, residual_px=resid, method=method)

@@ -106,7 +106,9 @@ def calibrate_cube_cmd(image1, image2, target_path, picks_path, out, distortion,
     """Calibrate from one image per camera of the 3-D cube target (the paper's method).
 
     Corners are found by Harris detection, associated from the picks, then
-    DLT → RQ → Levenberg–Marquardt.  World frame = the target's frame.
+    DLT → RQ → Levenberg–Marquardt, each camera on its own (one shared target
+    frame = the world frame); the stereo RMS is the RMS over both cameras'
+    points.
 
     \b
     Example:

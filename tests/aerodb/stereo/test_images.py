@@ -5,7 +5,9 @@ from aerodb.errors import InputFileError
 from aerodb.stereo.images import read_image, write_image
 
 
-@pytest.mark.parametrize(("dtype", "name"), [(np.uint8, "a.png"), (np.uint8, "a.tif"), (np.uint16, "a.tiff")])
+@pytest.mark.parametrize(
+    ("dtype", "name"), [(np.uint8, "a.png"), (np.uint8, "a.tif"), (np.uint16, "a.tiff")]
+)
 def test_round_trip(tmp_path, dtype, name):
     img = (np.arange(48).reshape(6, 8) * 997 % np.iinfo(dtype).max).astype(dtype)
     back = read_image(write_image(tmp_path / name, img))

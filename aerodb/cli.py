@@ -33,6 +33,8 @@ COMMANDS: dict[str, str] = {
     "regress": "aerodb.db.cli:regress_cmd",
     "revert": "aerodb.db.cli:revert_cmd",
     "tag": "aerodb.db.cli:tag_cmd",
+    # the study (aerodb.workflow)
+    "run": "aerodb.workflow.cli:run_cmd",
     # stereo pipeline (aerodb.stereo)
     "stereo": "aerodb.stereo.cli:stereo",
 }

@@ -23,6 +23,7 @@ __all__ = ["COMMANDS", "cli", "main", "run_safely"]
 
 COMMANDS: dict[str, str] = {
     # name: "module:attribute"   (keep sorted within each block)
+    "identify": "aerodb.identify.cli:identify_command",
 }
 
 DEFAULT_DB = "aerodb.sqlite"

@@ -1,0 +1,72 @@
+"""Free-oscillation identification: Cmα and Cmq (+Cmα̇) with honest uncertainties.
+
+The MiRo rig lets the model oscillate freely about its centre of gravity; the
+decaying pitch oscillation gives Cmα from its frequency (paper Eq 14) and
+Cmq + Cmα̇ from its decay (Eq 13).  Modules, one per step:
+
+* :mod:`.record`, :mod:`.attitude_io`, :mod:`.case_io`: inputs (attitude table,
+  case file);
+* :mod:`.coefficients`: :class:`ModelReference` and Eqs 13–14;
+* :mod:`.spectral`: FFT frequency, log decrement, window selection;
+* :mod:`.planar`: the damped-sine fit of Eq 12 and the bootstrap refits;
+* :mod:`.epicyclic`: the two-arm fit of ξ = β + iα for non-planar motion;
+* :mod:`.uncertainty`: coloured-residual covariance, block bootstrap;
+* :mod:`.reduction`: one test, fit to coefficients with provenance;
+* :mod:`.multi`: pooled estimate, joint fit, Table 2;
+* :mod:`.plot`, :mod:`.cli`: the figure and ``aerodb identify``.
+
+Example
+-------
+>>> from cfd_postproc.flow import FreeStream
+>>> from aerodb.identify import ModelReference, cm_alpha_from_b
+>>> flow = FreeStream.from_static(mach=2.0, p_pa=51122.0, t_k=166.7)
+>>> ref = ModelReference(d_m=0.040, iy_kg_m2=9.3e-4)
+>>> round(cm_alpha_from_b(2 * 3.141592653589793 * 29.86, flow, ref), 3)
+-4.55
+"""
+
+from __future__ import annotations
+
+from .attitude_io import read_attitude
+from .case_io import read_case
+from .coefficients import (
+    CM_Q_MEANING,
+    NORMALISATION,
+    ModelReference,
+    a_from_cm_q,
+    b_from_cm_alpha,
+    cm_alpha_from_b,
+    cm_q_from_a,
+)
+from .epicyclic import EpicyclicFit, fit_epicyclic
+from .multi import joint_fit, pool, table2
+from .planar import PlanarFit, fit_planar
+from .record import AttitudeRecord
+from .reduction import identify
+from .result import Estimate, IdentificationResult, JointResult, Pooled, Provenance
+
+__all__ = [
+    "CM_Q_MEANING",
+    "NORMALISATION",
+    "AttitudeRecord",
+    "EpicyclicFit",
+    "Estimate",
+    "IdentificationResult",
+    "JointResult",
+    "ModelReference",
+    "PlanarFit",
+    "Pooled",
+    "Provenance",
+    "a_from_cm_q",
+    "b_from_cm_alpha",
+    "cm_alpha_from_b",
+    "cm_q_from_a",
+    "fit_epicyclic",
+    "fit_planar",
+    "identify",
+    "joint_fit",
+    "pool",
+    "read_attitude",
+    "read_case",
+    "table2",
+]

@@ -1,0 +1,222 @@
+"""Several tests: pooled estimates, a joint fit and the paper's Table 2.
+
+* :func:`pool`: mean of the per-test values, between-test scatter and the
+  95 % interval of the mean (Student t, n − 1 degrees of freedom), next to
+  the within-test σ; their ratio tells whether the tests agree as well as
+  their fits say they should.
+* :func:`joint_fit`: one least-squares fit of all tests' α histories with
+  Cmα and Cmq (+Cmα̇) shared, and amplitude, phase and offset per test (the
+  "multiple fit" of aeroballistic ranges, DREV-TM-9703 Table IX).  Each test
+  is weighted by the inverse of its own residual variance and keeps its own
+  flow and model reference; the covariance is the sandwich of the per-test
+  coloured-residual brackets.
+* :func:`table2`: per test, pooled and joint in one DataFrame, the shape of
+  the paper's Table 2.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+import numpy as np
+import pandas as pd
+from numpy.typing import NDArray
+from scipy.optimize import least_squares
+from scipy.stats import t as student_t
+
+from ..errors import FitConvergenceError, IdentificationError
+from .coefficients import cm_alpha_scale, cm_q_scale
+from .planar import damped_sine, damped_sine_jacobian
+from .reduction import derived_estimates
+from .result import QUANTITIES, Estimate, IdentificationResult, JointResult, Pooled
+from .uncertainty import coloured_bracket
+
+__all__ = ["joint_fit", "pool", "table2"]
+
+
+def pool(results: Sequence[IdentificationResult]) -> dict[str, Pooled]:
+    """Pooled estimate of every quantity over the tests."""
+    if not results:
+        msg = "no test results to pool"
+        raise IdentificationError(msg)
+    out = {}
+    n = len(results)
+    for q in QUANTITIES:
+        values = np.array([r.estimates[q].value for r in results])
+        sigmas = np.array([r.estimates[q].sigma for r in results])
+        mean = float(values.mean())
+        within = float(np.sqrt(np.mean(sigmas**2)))
+        if n == 1:
+            est = results[0].estimates[q]
+            out[q] = Pooled(mean, est.sigma, est.ci95, float("nan"), within, 1)
+            continue
+        scatter = float(values.std(ddof=1))
+        se = scatter / np.sqrt(n)
+        half = float(student_t.ppf(0.975, n - 1)) * se
+        out[q] = Pooled(mean, se, (mean - half, mean + half), scatter, within, n)
+    return out
+
+
+def joint_fit(results: Sequence[IdentificationResult], *, exact: bool = False) -> JointResult:
+    """Fit all tests' α histories with shared Cmα and Cmq (+Cmα̇).
+
+    Parameters
+    ----------
+    results : sequence of IdentificationResult
+        Per-test results (their planar fits give the data, window and start values).
+    exact : bool
+        Use ω0² = B² + A² (else the paper's B² = ω0²).
+
+    Returns
+    -------
+    JointResult
+    """
+    if len(results) < 1:
+        msg = "the joint fit needs at least one test"
+        raise IdentificationError(msg)
+    fits = [r.fits["planar"] for r in results]
+    k_q = np.array([cm_q_scale(r.flow, r.reference) for r in results])
+    k_a = np.array([cm_alpha_scale(r.flow, r.reference) for r in results])
+    n_t = len(fits)
+    taus = [f.t - f.t_ref_s for f in fits]
+    ys = [f.y for f in fits]
+    w = np.array([1.0 / max(f.residual_rms, 1e-300) for f in fits])
+    cm_a0 = float(np.mean([r.estimates["cm_alpha"].value for r in results]))
+    cm_q0 = float(np.mean([r.estimates["cm_q"].value for r in results]))
+    x0 = np.concatenate(([cm_a0, cm_q0], *[f.theta[2:] for f in fits]))
+
+    def per_test(x: NDArray, k: int) -> tuple[float, float, NDArray]:
+        a = x[1] / k_q[k]
+        om2 = -x[0] / k_a[k]
+        b2 = om2 - (a * a if exact else 0.0)
+        if b2 <= 0:
+            b2 = 1e-12
+        return a, float(np.sqrt(b2)), np.array([a, np.sqrt(b2), *x[2 + 3 * k : 5 + 3 * k]])
+
+    def fun(x: NDArray) -> NDArray:
+        parts = []
+        for k in range(n_t):
+            th = per_test(x, k)[2]
+            parts.append(w[k] * (damped_sine(taus[k], th) - ys[k]))
+        return np.concatenate(parts)
+
+    def jac_blocks(x: NDArray) -> list[NDArray]:
+        blocks = []
+        for k in range(n_t):
+            a, b, th = per_test(x, k)
+            jk = damped_sine_jacobian(taus[k], th)  # by (A, B, c, s, α0)
+            full = np.zeros((taus[k].size, x.size))
+            db_dcma = -1.0 / (2.0 * b * k_a[k])
+            db_da = -a / b if exact else 0.0
+            full[:, 0] = jk[:, 1] * db_dcma
+            full[:, 1] = (jk[:, 0] + jk[:, 1] * db_da) / k_q[k]
+            full[:, 2 + 3 * k : 5 + 3 * k] = jk[:, 2:]
+            blocks.append(w[k] * full)
+        return blocks
+
+    def jac(x: NDArray) -> NDArray:
+        return np.concatenate(jac_blocks(x), axis=0)
+
+    sol = least_squares(
+        fun,
+        x0,
+        jac=jac,
+        method="lm",
+        x_scale="jac",
+        xtol=1e-12,
+        ftol=1e-12,
+        gtol=1e-12,
+        max_nfev=2000,
+    )
+    if sol.status <= 0 or not np.all(np.isfinite(sol.x)):
+        msg = f"joint fit did not converge ({sol.message})"
+        raise FitConvergenceError(msg)
+    x = sol.x
+    blocks = jac_blocks(x)
+    resid = [w[k] * (ys[k] - damped_sine(taus[k], per_test(x, k)[2])) for k in range(n_t)]
+    method_cov = fits[0].cov_method
+    h = sum(b.T @ b for b in blocks)
+    h_inv = np.linalg.inv(h)
+    middle = sum(
+        coloured_bracket(b, r, method=method_cov, n_params=5)[0]
+        for b, r in zip(blocks, resid, strict=True)
+    )
+    cov = h_inv @ middle @ h_inv
+    n_all = sum(t.size for t in taus)
+    s2 = float(sum(r @ r for r in resid)) / (n_all - x.size)
+    cov_w = s2 * h_inv
+    g_a = np.zeros(x.size)
+    g_a[0] = 1.0
+    g_q = np.zeros(x.size)
+    g_q[1] = 1.0
+    grads = {"cm_alpha": (float(x[0]), g_a), "cm_q": (float(x[1]), g_q)}
+    shared = np.allclose(k_q, k_q[0], rtol=1e-12) and np.allclose(k_a, k_a[0], rtol=1e-12)
+    if shared:
+        a, b, _ = per_test(x, 0)
+        ga = g_q / k_q[0]
+        gb = -(g_a / k_a[0] + (2 * a * ga if exact else 0.0)) / (2 * b)
+        grads.update(
+            {
+                "A_per_s": (a, ga),
+                "B_rad_per_s": (b, gb),
+                "frequency_hz": (b / (2 * np.pi), gb / (2 * np.pi)),
+            }
+        )
+    estimates: dict[str, Estimate] = derived_estimates(grads, cov, cov_w)
+    notes = []
+    for r in results:
+        pl = r.planarity
+        if pl is not None and pl.get("planar_fit_adequate") is False:
+            notes.append(
+                f"{r.label}: the planar fit of α is inadequate (non-planar motion); "
+                "its share of the joint fit is biased"
+            )
+    return JointResult(
+        estimates=estimates,
+        labels=[r.label for r in results],
+        method={
+            "model": "damped sine Eq 12 per test, Cmα and Cmq shared",
+            "exact_relation": bool(exact),
+            "weights": "1/residual variance of each test's own fit",
+            "covariance": f"sandwich of per-test coloured-residual brackets ({method_cov})",
+            "n_samples": int(n_all),
+            "shared_conditions": bool(shared),
+        },
+        notes=notes,
+    )
+
+
+def table2(
+    results: Sequence[IdentificationResult],
+    pooled: dict[str, Pooled] | None = None,
+    joint: JointResult | None = None,
+) -> pd.DataFrame:
+    """Per test, pooled and joint results in the shape of the paper's Table 2.
+
+    Columns: for each of ``frequency_hz``, ``cm_alpha``, ``cm_q``, ``A_per_s``,
+    ``B_rad_per_s`` the value, ``_sigma``, ``_ci95_low`` and ``_ci95_high``;
+    plus ``cm_alpha_fft`` (the paper's FFT way) per test.  Index: the test
+    labels, then ``"pooled"`` and ``"joint"`` when given.
+    """
+    rows = {}
+    order = ("frequency_hz", "cm_alpha", "cm_q", "A_per_s", "B_rad_per_s")
+
+    def row(src: dict[str, Estimate | Pooled]) -> dict[str, float]:
+        out = {}
+        for q in order:
+            e = src.get(q)
+            out[q] = np.nan if e is None else e.value
+            out[f"{q}_sigma"] = np.nan if e is None else e.sigma
+            out[f"{q}_ci95_low"] = np.nan if e is None else e.ci95[0]
+            out[f"{q}_ci95_high"] = np.nan if e is None else e.ci95[1]
+        return out
+
+    for r in results:
+        rows[r.label] = row(r.estimates) | {"cm_alpha_fft": r.cm_alpha_fft}
+    if pooled is not None:
+        rows["pooled"] = row(pooled) | {"cm_alpha_fft": np.nan}
+    if joint is not None:
+        rows["joint"] = row(joint.estimates) | {"cm_alpha_fft": np.nan}
+    df = pd.DataFrame.from_dict(rows, orient="index")
+    df.index.name = "test"
+    return df

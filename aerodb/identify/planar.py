@@ -1,0 +1,481 @@
+"""Planar free-oscillation fit: the damped sine of the paper's Eq 12.
+
+Model (Eq 12 plus the trim offset α0 a real rig always has)::
+
+    α(t) = α_max·e^{A τ}·sin(B τ + φ0) + α0,   τ = t − t_ref
+
+fitted by nonlinear least squares (Levenberg–Marquardt, analytic Jacobian) in
+the linear form e^{Aτ}(c·sin Bτ + s·cos Bτ), α_max = √(c² + s²),
+φ0 = atan2(s, c), with t_ref the start of the window.  Start values: B from
+the FFT peak (the paper's estimate, reported on its own), A from the
+logarithmic decrement, then (c, s, α0) by linear least squares.
+
+Uncertainty: the white-residual covariance s²(JᵀJ)⁻¹, the coloured-residual
+covariance of :func:`~aerodb.identify.uncertainty.coloured_covariance` (the
+one the reported intervals use) and, on request, a residual block bootstrap
+that refits every resample (vectorised Gauss–Newton over all resamples at
+once).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+import numpy as np
+from numpy.typing import ArrayLike, NDArray
+from scipy.optimize import least_squares
+
+from ..errors import FitConvergenceError, IdentificationError
+from .spectral import (
+    MIN_PERIODS,
+    FftEstimate,
+    LogDecrement,
+    Window,
+    fft_frequency,
+    log_decrement,
+    select_window,
+)
+from .uncertainty import block_indices, block_length, coloured_covariance, white_covariance
+
+__all__ = [
+    "PARAM_NAMES",
+    "PlanarFit",
+    "check_series",
+    "damped_sine",
+    "damped_sine_jacobian",
+    "fit_planar",
+    "refit_batch",
+]
+
+PARAM_NAMES = ("A", "B", "c", "s", "alpha0")
+"""Order of the fitted parameters: A [1/s], B [rad/s], c, s, α0 [signal unit]."""
+
+MIN_PEAK_TO_FLOOR = 8.0
+"""FFT peak over spectral median below which a window holds no oscillation."""
+
+MIN_SAMPLES_PER_PERIOD = 4.0
+
+
+def _unpack(theta: ArrayLike) -> tuple[NDArray, ...]:
+    a, b, c, s, off = np.moveaxis(np.asarray(theta, float), -1, 0)
+    return tuple(v[..., None] if np.ndim(v) else v for v in (a, b, c, s, off))
+
+
+def damped_sine(tau: ArrayLike, theta: ArrayLike) -> NDArray:
+    """Evaluate α0 + e^{Aτ}(c sin Bτ + s cos Bτ); ``theta = (A, B, c, s, α0)``, rows broadcast."""
+    tau = np.asarray(tau, float)
+    a, b, c, s, off = _unpack(theta)
+    ph = b * tau
+    return off + np.exp(a * tau) * (c * np.sin(ph) + s * np.cos(ph))
+
+
+def damped_sine_jacobian(tau: ArrayLike, theta: ArrayLike) -> NDArray:
+    """Jacobian of :func:`damped_sine` by (A, B, c, s, α0), shape (..., N, 5)."""
+    return _model_and_jacobian(tau, theta)[1]
+
+
+def _model_and_jacobian(tau: ArrayLike, theta: ArrayLike) -> tuple[NDArray, NDArray]:
+    tau = np.asarray(tau, float)
+    a, b, c, s, off = _unpack(theta)
+    env = np.exp(a * tau)
+    ph = b * tau
+    es, ec = env * np.sin(ph), env * np.cos(ph)
+    g = c * es + s * ec
+    out = np.empty((*g.shape, 5))
+    out[..., 0] = tau * g
+    out[..., 1] = tau * (c * ec - s * es)
+    out[..., 2] = es
+    out[..., 3] = ec
+    out[..., 4] = 1.0
+    return off + g, out
+
+
+def check_series(t: ArrayLike, y: ArrayLike, *, name: str = "signal") -> tuple[NDArray, NDArray]:
+    """Validate a time series: 1-D, same length, finite, strictly increasing time.
+
+    Raises
+    ------
+    IdentificationError
+        With what is wrong and where (first offending index).
+    """
+    t = np.asarray(t, float)
+    y = np.asarray(y)
+    if t.ndim != 1 or y.shape != t.shape:
+        msg = f"{name}: t and the angle must be 1-D of equal length, got {t.shape} and {y.shape}"
+        raise IdentificationError(msg)
+    bad = ~np.isfinite(t) | ~np.isfinite(y)
+    if bad.any():
+        k = int(np.flatnonzero(bad)[0])
+        msg = (
+            f"{name}: {int(bad.sum())} non-finite sample(s), first at index {k}; "
+            "drop them first (the attitude reader skips and counts NaN gaps)"
+        )
+        raise IdentificationError(msg)
+    if t.size < 16:
+        msg = f"{name}: only {t.size} samples; a free-oscillation fit needs a record of periods"
+        raise IdentificationError(msg)
+    dt = np.diff(t)
+    if (dt <= 0).any():
+        k = int(np.flatnonzero(dt <= 0)[0])
+        msg = (
+            f"{name}: time is not strictly increasing at index {k + 1} "
+            f"(t = {t[k]:.9g} s then {t[k + 1]:.9g} s); sort the table or remove duplicates"
+        )
+        raise IdentificationError(msg)
+    return t, y
+
+
+@dataclass(frozen=True, eq=False)
+class PlanarFit:
+    """Result of :func:`fit_planar` (angles in the unit of the input, radians normally).
+
+    Attributes
+    ----------
+    theta : (5,) ndarray
+        (A [1/s], B [rad/s], c, s, α0).
+    cov : (5, 5) ndarray
+        Covariance corrected for coloured residuals (used for the intervals).
+    cov_white : (5, 5) ndarray
+        White-residual covariance s²(JᵀJ)⁻¹, for comparison.
+    cov_method : str
+        How the residual autocorrelation was estimated (``"ar"`` or ``"parzen"``).
+    cov_scale : float
+        AR order, or Parzen bandwidth [samples], of the correction.
+    t_ref_s : float
+        τ = t − t_ref_s in the model [s].
+    window : Window
+    fft : FftEstimate
+        The paper's FFT frequency, on its own.
+    logdec : LogDecrement
+        The log-decrement damping, on its own.
+    n : int
+        Samples fitted.
+    rss : float
+        Residual sum of squares.
+    nfev : int
+        Model evaluations of the optimiser.
+    t, y, residual : (n,) ndarray
+        The fitted samples and residuals.
+    bootstrap : (n_boot, 5) ndarray or None
+        Refitted parameters of the residual block bootstrap.
+    block : int
+        Bootstrap block length [samples] (0 without bootstrap).
+    """
+
+    theta: NDArray
+    cov: NDArray
+    cov_white: NDArray
+    cov_method: str
+    cov_scale: float
+    t_ref_s: float
+    window: Window
+    fft: FftEstimate
+    logdec: LogDecrement
+    n: int
+    rss: float
+    nfev: int
+    t: NDArray = field(repr=False)
+    y: NDArray = field(repr=False)
+    residual: NDArray = field(repr=False)
+    bootstrap: NDArray | None = field(default=None, repr=False)
+    block: int = 0
+
+    @property
+    def a_per_s(self) -> float:
+        """Damping exponent A [1/s] (Eq 12)."""
+        return float(self.theta[0])
+
+    @property
+    def b_rad_per_s(self) -> float:
+        """Damped angular frequency B [rad/s] (Eq 12)."""
+        return float(self.theta[1])
+
+    @property
+    def amplitude(self) -> float:
+        """α_max at t_ref (input unit)."""
+        return float(np.hypot(self.theta[2], self.theta[3]))
+
+    @property
+    def phase_rad(self) -> float:
+        """φ0 at t_ref [rad]."""
+        return float(np.arctan2(self.theta[3], self.theta[2]))
+
+    @property
+    def offset(self) -> float:
+        """Trim offset α0 (input unit)."""
+        return float(self.theta[4])
+
+    @property
+    def residual_rms(self) -> float:
+        """Root mean square of the residuals (input unit)."""
+        return float(np.sqrt(self.rss / self.n))
+
+    @property
+    def correlation(self) -> NDArray:
+        """Parameter correlation matrix from :attr:`cov`."""
+        sd = np.sqrt(np.diag(self.cov))
+        return self.cov / np.outer(sd, sd)
+
+    def model(self, t: ArrayLike) -> NDArray:
+        """Evaluate the fitted damped sine at times ``t`` [s]."""
+        return damped_sine(np.asarray(t, float) - self.t_ref_s, self.theta)
+
+
+def _linear_start(tau: NDArray, y: NDArray, a: float, b: float) -> NDArray:
+    env = np.exp(a * tau)
+    basis = np.column_stack((env * np.sin(b * tau), env * np.cos(b * tau), np.ones_like(tau)))
+    coef = np.linalg.lstsq(basis, y, rcond=None)[0]
+    return np.array([a, b, *coef])
+
+
+def _gradient(tau: NDArray, ys: NDArray, theta: NDArray) -> NDArray:
+    """Jᵀr of every row, without forming the (M, N, 5) Jacobian."""
+    a, b, c, s, off = _unpack(theta)
+    env = np.exp(a * tau)
+    ph = b * tau
+    es, ec = env * np.sin(ph), env * np.cos(ph)
+    r = ys - (off + c * es + s * ec)
+    tr = tau * r
+    out = np.empty((ys.shape[0], 5))
+    out[:, 0] = np.einsum("mn,mn->m", c * es + s * ec, tr)
+    out[:, 1] = np.einsum("mn,mn->m", c * ec - s * es, tr)
+    out[:, 2] = np.einsum("mn,mn->m", es, r)
+    out[:, 3] = np.einsum("mn,mn->m", ec, r)
+    out[:, 4] = r.sum(axis=1)
+    return out
+
+
+def refit_batch(
+    tau: NDArray,
+    ys: NDArray,
+    theta0: NDArray,
+    tol: NDArray,
+    *,
+    max_iter: int = 50,
+) -> tuple[NDArray, NDArray]:
+    """Refit the damped sine to many signals on one time grid at once.
+
+    Each row is a full nonlinear least-squares refit, all rows together:
+    θ ← θ + (J₀ᵀJ₀)⁻¹·J(θ)ᵀr(θ), with the normal matrix frozen at ``theta0``
+    but the exact gradient, so the fixed point is the exact least-squares
+    solution J(θ)ᵀr(θ) = 0.  Near the estimate (where every bootstrap resample
+    starts) it converges linearly at a rate of order 1e-2 per iteration.
+
+    Parameters
+    ----------
+    tau : (N,) ndarray
+        τ = t − t_ref [s].
+    ys : (M, N) ndarray
+        The signals.
+    theta0 : (5,) ndarray
+        Start for every row (the estimate).
+    tol : (5,) ndarray
+        Convergence tolerance per parameter (e.g. 1e-4 of its standard error).
+    max_iter : int
+        Iterations at most.
+
+    Returns
+    -------
+    theta : (M, 5) ndarray
+    converged : (M,) bool ndarray
+    """
+    theta0 = np.asarray(theta0, float)
+    tol = np.asarray(tol, float)
+    m = ys.shape[0]
+    theta = np.tile(theta0, (m, 1))
+    j0 = damped_sine_jacobian(tau, theta0)
+    h0_inv = np.linalg.inv(j0.T @ j0)
+    conv = np.zeros(m, bool)
+    active = np.arange(m)
+    for _ in range(max_iter):
+        step = _gradient(tau, ys[active], theta[active]) @ h0_inv
+        theta[active] += step
+        done = np.all(np.abs(step) <= tol, axis=1)
+        conv[active[done]] = True
+        active = active[~done & np.all(np.isfinite(step), axis=1)]
+        if active.size == 0:
+            break
+    ok = conv & np.all(np.isfinite(theta), axis=1)
+    return theta, ok
+
+
+def fit_planar(
+    t: ArrayLike,
+    y: ArrayLike,
+    *,
+    t_start_s: float | None = None,
+    t_end_s: float | None = None,
+    n_bootstrap: int = 0,
+    rng: np.random.Generator | int | None = None,
+    cov_method: str = "ar",
+    name: str = "signal",
+) -> PlanarFit:
+    """Fit the damped sine of Eq 12 (plus offset) to one angle history.
+
+    Parameters
+    ----------
+    t : (N,) array_like
+        Times [s], strictly increasing, finite.
+    y : (N,) array_like
+        Angle [rad] (any unit works; A and B do not depend on it).
+    t_start_s, t_end_s : float, optional
+        Window; ``None`` chooses automatically (:func:`~.spectral.select_window`).
+    n_bootstrap : int
+        Residual block-bootstrap resamples (0: none).
+    rng : numpy Generator or seed, optional
+        For the bootstrap.
+    cov_method : {"ar", "parzen"}
+        Estimate of the residual autocorrelation in the coloured-residual
+        correction (:func:`~aerodb.identify.uncertainty.coloured_covariance`).
+    name : str
+        Name of the signal in messages (e.g. the file).
+
+    Returns
+    -------
+    PlanarFit
+
+    Raises
+    ------
+    IdentificationError
+        Bad samples, fewer than two periods in the window, no oscillation.
+    FitConvergenceError
+        The least-squares fit did not converge.
+    """
+    t_all, y_all = check_series(t, y, name=name)
+    y_all = np.asarray(y_all, float)
+    window = select_window(t_all, y_all, t_start_s=t_start_s, t_end_s=t_end_s)
+    sel = (t_all >= window.t_start_s) & (t_all <= window.t_end_s)
+    tw, yw = t_all[sel], y_all[sel]
+    if tw.size < 16:
+        msg = f"{name}: only {tw.size} samples in the window {window.as_dict()}"
+        raise IdentificationError(msg)
+    duration = float(tw[-1] - tw[0])
+    fft = fft_frequency(tw, yw)
+    if fft.peak_to_floor < MIN_PEAK_TO_FLOOR:
+        msg = (
+            f"{name}: no oscillation in the window {window.t_start_s:.6g}–{window.t_end_s:.6g} s "
+            f"(spectral peak only {fft.peak_to_floor:.1f}× the noise floor, need "
+            f"{MIN_PEAK_TO_FLOOR:g}); check the channel and the window"
+        )
+        raise IdentificationError(msg)
+    periods = fft.frequency_hz * duration
+    if periods < MIN_PERIODS:
+        msg = (
+            f"{name}: the window {window.t_start_s:.6g}–{window.t_end_s:.6g} s holds "
+            f"{periods:.2f} periods of the {fft.frequency_hz:.4g} Hz oscillation; at least "
+            f"{MIN_PERIODS:g} are needed: give a longer record or window"
+        )
+        raise IdentificationError(msg)
+    dt = float(np.median(np.diff(tw)))
+    if 1.0 / (fft.frequency_hz * dt) < MIN_SAMPLES_PER_PERIOD:
+        msg = f"{name}: fewer than {MIN_SAMPLES_PER_PERIOD:g} samples per period"
+        raise IdentificationError(msg)
+    logdec = log_decrement(tw, yw, fft.frequency_hz)
+
+    t_ref = float(tw[0])
+    tau = tw - t_ref
+    theta0 = _linear_start(tau, yw, logdec.a_per_s, 2.0 * np.pi * fft.frequency_hz)
+
+    def fun(th: NDArray) -> NDArray:
+        return damped_sine(tau, th) - yw
+
+    def jac(th: NDArray) -> NDArray:
+        return damped_sine_jacobian(tau, th)
+
+    try:
+        sol = least_squares(
+            fun,
+            theta0,
+            jac=jac,
+            method="lm",
+            x_scale="jac",
+            xtol=1e-12,
+            ftol=1e-12,
+            gtol=1e-12,
+            max_nfev=200 * theta0.size,
+        )
+    except (ValueError, np.linalg.LinAlgError) as exc:  # pragma: no cover - defensive
+        msg = f"{name}: damped-sine fit failed: {exc}"
+        raise FitConvergenceError(msg) from exc
+    theta = sol.x
+    if sol.status <= 0 or not np.all(np.isfinite(theta)):
+        msg = (
+            f"{name}: damped-sine fit did not converge ({sol.message}); "
+            "try a window without the perturbation transient (--t-start)"
+        )
+        raise FitConvergenceError(msg)
+    if theta[1] < 0:  # same curve, B > 0 by convention
+        theta[1], theta[2] = -theta[1], -theta[2]
+    f_fit = theta[1] / (2 * np.pi)
+    if not (0.5 * fft.frequency_hz <= f_fit <= 2.0 * fft.frequency_hz):
+        msg = (
+            f"{name}: the fit converged to {f_fit:.4g} Hz, far from the spectral peak at "
+            f"{fft.frequency_hz:.4g} Hz: the signal is not a damped sine in this window"
+        )
+        raise FitConvergenceError(msg)
+    resid = yw - damped_sine(tau, theta)
+    jmat = damped_sine_jacobian(tau, theta)
+    try:
+        cov_w = white_covariance(jmat, resid)
+        cov, scale = coloured_covariance(jmat, resid, method=cov_method)
+    except np.linalg.LinAlgError as exc:
+        msg = f"{name}: singular Jacobian at the estimate ({exc}); the window is too short"
+        raise FitConvergenceError(msg) from exc
+
+    boot = None
+    block = 0
+    if n_bootstrap > 0:
+        rng = np.random.default_rng(rng)
+        block = block_length(resid)
+        tol = 1e-4 * np.sqrt(np.diag(cov))
+        boot = _bootstrap(tau, damped_sine(tau, theta), resid, theta, n_bootstrap, block, rng, tol)
+        if boot.shape[0] < 0.9 * n_bootstrap:
+            msg = (
+                f"{name}: only {boot.shape[0]} of {n_bootstrap} bootstrap refits converged; "
+                "the fit is ill-conditioned"
+            )
+            raise FitConvergenceError(msg)
+    return PlanarFit(
+        theta=theta,
+        cov=cov,
+        cov_white=cov_w,
+        cov_method=cov_method,
+        cov_scale=scale,
+        t_ref_s=t_ref,
+        window=window,
+        fft=fft,
+        logdec=logdec,
+        n=int(tw.size),
+        rss=float(resid @ resid),
+        nfev=int(sol.nfev),
+        t=tw,
+        y=yw,
+        residual=resid,
+        bootstrap=boot,
+        block=block,
+    )
+
+
+def _bootstrap(
+    tau: NDArray,
+    fitted: NDArray,
+    resid: NDArray,
+    theta: NDArray,
+    n_boot: int,
+    block: int,
+    rng: np.random.Generator,
+    tol: NDArray,
+    chunk_elements: int = 2_000_000,
+) -> NDArray:
+    """Residual circular block bootstrap: refit fitted + resampled residuals."""
+    centred = resid - resid.mean()
+    n = tau.size
+    chunk = max(1, chunk_elements // (5 * n))
+    out = []
+    for lo in range(0, n_boot, chunk):  # chunks bound the memory; each is vectorised
+        m = min(chunk, n_boot - lo)
+        idx = block_indices(n, m, block, rng)
+        ys = fitted + centred[idx]
+        th, ok = refit_batch(tau, ys, theta, tol)
+        out.append(th[ok])
+    return np.concatenate(out, axis=0)

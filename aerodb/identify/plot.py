@@ -1,0 +1,112 @@
+"""Figure of the identification: the pitch angle and its fitted damped sine (paper Fig 21).
+
+One row per test: α(t) measured (points) and the fitted model over the
+window (line), with the window's limits; with β, a polar plot β–α of the
+motion and the epicyclic fit beside it (paper Fig 20).  Matplotlib's Agg
+backend; PNG or SVG by the file's suffix.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from os import PathLike
+from pathlib import Path
+
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402
+import numpy as np  # noqa: E402
+
+from .record import AttitudeRecord  # noqa: E402
+from .result import IdentificationResult  # noqa: E402
+
+__all__ = ["plot_fits"]
+
+
+def plot_fits(
+    results: Sequence[IdentificationResult],
+    records: Sequence[AttitudeRecord],
+    path: str | PathLike[str],
+) -> Path:
+    """Write the figure of the fits of several tests.
+
+    Parameters
+    ----------
+    results : sequence of IdentificationResult
+    records : sequence of AttitudeRecord
+        The records the results were identified from, same order.
+    path : path-like
+        Output file (``.png`` or ``.svg``).
+
+    Returns
+    -------
+    Path
+        The file written.
+    """
+    path = Path(path)
+    n = len(results)
+    polar = any(r.fits.get("epicyclic") is not None for r in results)
+    ncols = 2 if polar else 1
+    fig, axes = plt.subplots(
+        n,
+        ncols,
+        figsize=(9 if polar else 7.5, 3.0 * n),
+        squeeze=False,
+        gridspec_kw={"width_ratios": [2.2, 1]} if polar else None,
+    )
+    for row, (res, rec) in enumerate(zip(results, records, strict=True)):
+        ax = axes[row, 0]
+        pfit = res.fits["planar"]
+        ax.plot(rec.t_s, np.rad2deg(rec.alpha_rad), ".", ms=1.5, color="0.55", label="measured α")
+        tt = np.linspace(pfit.t[0], pfit.t[-1], 4000)
+        ax.plot(
+            tt,
+            np.rad2deg(pfit.model(tt)),
+            "-",
+            lw=1.2,
+            color="C3",
+            label=r"fit, Eq 12: $\alpha_{max}\,e^{At}\sin(Bt+\varphi_0)+\alpha_0$",
+        )
+        for x in (pfit.window.t_start_s, pfit.window.t_end_s):
+            ax.axvline(x, color="0.3", lw=0.6, ls=":")
+        e = res.estimates
+        ax.set_title(
+            f"{res.label}: f = {e['frequency_hz'].value:.3f} Hz, A = {e['A_per_s'].value:.2f} 1/s,"
+            f" Cmα = {e['cm_alpha'].value:.3f}, Cmq+Cmα̇ = {e['cm_q'].value:.1f}",
+            fontsize=9,
+        )
+        ax.set_xlabel("time t [s]")
+        ax.set_ylabel("angle of attack α [deg]")
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7, loc="upper right")
+        if polar:
+            axp = axes[row, 1]
+            epi = res.fits.get("epicyclic")
+            if rec.beta_rad is not None:
+                axp.plot(
+                    np.rad2deg(rec.beta_rad), np.rad2deg(rec.alpha_rad), ".", ms=1, color="0.6"
+                )
+            if epi is not None:
+                xi = epi.model(np.linspace(epi.t[0], epi.t[-1], 4000))
+                axp.plot(
+                    np.rad2deg(xi.real),
+                    np.rad2deg(xi.imag),
+                    "-",
+                    lw=0.8,
+                    color="C0",
+                    label="epicyclic fit",
+                )
+                pl = res.planarity or {}
+                axp.set_title(
+                    f"nonplanarity {pl.get('max_nonplanarity', float('nan')):.2f}", fontsize=9
+                )
+                axp.legend(fontsize=7)
+            axp.set_xlabel("sideslip β [deg]")
+            axp.set_ylabel("angle of attack α [deg]")
+            axp.set_aspect("equal", adjustable="datalim")
+            axp.grid(alpha=0.3)
+    fig.tight_layout()
+    fig.savefig(path, dpi=130)
+    plt.close(fig)
+    return path

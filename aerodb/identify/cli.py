@@ -141,6 +141,14 @@ def _text_table(results: list, pooled: dict, joint: Any) -> str:
     show_default=True,
     help="Block-bootstrap resamples (0: none).",
 )
+@click.option(
+    "--bootstrap-kind",
+    "boot_kind",
+    type=click.Choice(("block", "sieve")),
+    default="block",
+    show_default=True,
+    help="Resample the residuals in moving blocks, or by their AR model (sieve).",
+)
 @click.option("--seed", type=int, default=0, show_default=True, help="Bootstrap seed.")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 @click.option(
@@ -163,6 +171,7 @@ def identify_command(
     model: str,
     exact: bool,
     n_boot: int,
+    boot_kind: str,
     seed: int,
     as_json: bool,
     plot_path: str | None,
@@ -208,6 +217,7 @@ def identify_command(
                         t_end_s=t_end,
                         exact=exact,
                         n_bootstrap=n_boot,
+                        bootstrap_kind=boot_kind,
                         seed=seed,
                     )
                 )

@@ -268,8 +268,9 @@ def fit_epicyclic(
     xi = beta_all[sel] + 1j * alpha_all[sel]
     # planar fits of each channel give the damping start value and the adequacy check
     p_alpha = fit_planar(tw, alpha_all[sel], t_start_s=tw[0], t_end_s=tw[-1], name=f"{name} α")
-    f_pos = fft_frequency(tw, xi, f_min_hz=0.25 * p_alpha.fft.frequency_hz)
-    f_neg = fft_frequency(tw, np.conj(xi), f_min_hz=0.25 * p_alpha.fft.frequency_hz)
+    f_lo = 0.25 * p_alpha.fft.frequency_hz
+    f_pos = fft_frequency(tw, xi, f_min_hz=f_lo, positive_only=True)
+    f_neg = fft_frequency(tw, np.conj(xi), f_min_hz=f_lo, positive_only=True)
     # f_pos of conj(ξ) is the negative-frequency arm of ξ
     for est, label in ((f_pos, "positive"), (f_neg, "negative")):
         if est.peak_to_floor < 8.0:

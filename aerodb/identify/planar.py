@@ -35,7 +35,13 @@ from .spectral import (
     log_decrement,
     select_window,
 )
-from .uncertainty import block_indices, block_length, coloured_covariance, white_covariance
+from .uncertainty import (
+    block_indices,
+    block_length,
+    coloured_covariance,
+    sieve_resamples,
+    white_covariance,
+)
 
 __all__ = [
     "PARAM_NAMES",
@@ -157,9 +163,11 @@ class PlanarFit:
     t, y, residual : (n,) ndarray
         The fitted samples and residuals.
     bootstrap : (n_boot, 5) ndarray or None
-        Refitted parameters of the residual block bootstrap.
+        Refitted parameters of the residual bootstrap.
     block : int
-        Bootstrap block length [samples] (0 without bootstrap).
+        Bootstrap block length [samples] (0 without a block bootstrap).
+    bootstrap_kind : str
+        ``"block"`` or ``"sieve"`` (see :func:`fit_planar`), ``""`` without.
     """
 
     theta: NDArray
@@ -179,6 +187,7 @@ class PlanarFit:
     residual: NDArray = field(repr=False)
     bootstrap: NDArray | None = field(default=None, repr=False)
     block: int = 0
+    bootstrap_kind: str = ""
 
     @property
     def a_per_s(self) -> float:
@@ -307,6 +316,7 @@ def fit_planar(
     t_end_s: float | None = None,
     n_bootstrap: int = 0,
     rng: np.random.Generator | int | None = None,
+    bootstrap_kind: str = "block",
     cov_method: str = "ar",
     name: str = "signal",
 ) -> PlanarFit:
@@ -321,9 +331,12 @@ def fit_planar(
     t_start_s, t_end_s : float, optional
         Window; ``None`` chooses automatically (:func:`~.spectral.select_window`).
     n_bootstrap : int
-        Residual block-bootstrap resamples (0: none).
+        Residual bootstrap resamples (0: none); each is refitted.
     rng : numpy Generator or seed, optional
         For the bootstrap.
+    bootstrap_kind : {"block", "sieve"}
+        ``"block"``: circular moving blocks of the residuals;  ``"sieve"``:
+        AR-sieve resamples (:func:`~aerodb.identify.uncertainty.sieve_resamples`).
     cov_method : {"ar", "parzen"}
         Estimate of the residual autocorrelation in the coloured-residual
         correction (:func:`~aerodb.identify.uncertainty.coloured_covariance`).
@@ -467,15 +480,18 @@ def _bootstrap(
     tol: NDArray,
     chunk_elements: int = 2_000_000,
 ) -> NDArray:
-    """Residual circular block bootstrap: refit fitted + resampled residuals."""
+    """Residual bootstrap: refit fitted + resampled residuals (block > 0: blocks; 0: sieve)."""
     centred = resid - resid.mean()
     n = tau.size
     chunk = max(1, chunk_elements // (5 * n))
     out = []
     for lo in range(0, n_boot, chunk):  # chunks bound the memory; each is vectorised
         m = min(chunk, n_boot - lo)
-        idx = block_indices(n, m, block, rng)
-        ys = fitted + centred[idx]
+        if block > 0:
+            noise = centred[block_indices(n, m, block, rng)]
+        else:
+            noise = sieve_resamples(centred, m, rng, n_params=5)
+        ys = fitted + noise
         th, ok = refit_batch(tau, ys, theta, tol)
         out.append(th[ok])
     return np.concatenate(out, axis=0)

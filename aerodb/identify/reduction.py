@@ -163,6 +163,7 @@ def identify(
     t_end_s: float | None = None,
     exact: bool = False,
     n_bootstrap: int = 1000,
+    bootstrap_kind: str = "block",
     seed: int = 0,
     cov_method: str = "ar",
     label: str | None = None,
@@ -187,8 +188,10 @@ def identify(
     exact : bool
         Cmα from ω0² = B² + A² instead of the paper's B² (Eq 14).
     n_bootstrap : int
-        Residual block-bootstrap resamples for ``ci95_bootstrap`` (planar model;
+        Residual bootstrap resamples for ``ci95_bootstrap`` (planar model;
         0 to skip).
+    bootstrap_kind : {"block", "sieve"}
+        Circular moving-block or AR-sieve resampling of the residuals.
     seed : int
         Seed of the bootstrap (recorded in the provenance).
     cov_method : {"ar", "parzen"}
@@ -220,6 +223,7 @@ def identify(
         t_end_s=t_end_s,
         n_bootstrap=n_bootstrap if model == "planar" else 0,
         rng=seed,
+        bootstrap_kind=bootstrap_kind,
         cov_method=cov_method,
         name=name,
     )
@@ -292,7 +296,11 @@ def identify(
             "requested": int(n_bootstrap) if model == "planar" else 0,
             "block_samples": pfit.block,
             "seed": int(seed),
-            "kind": "circular moving-block residual bootstrap, percentile",
+            "kind": {
+                "block": "circular moving-block residual bootstrap, percentile",
+                "sieve": "AR-sieve residual bootstrap, percentile",
+                "": "none",
+            }[pfit.bootstrap_kind],
         },
     }
     prov = Provenance(

@@ -125,6 +125,7 @@ def fft_frequency(
     f_min_hz: float | None = None,
     f_max_hz: float | None = None,
     pad: int = 8,
+    positive_only: bool = False,
 ) -> FftEstimate:
     """Frequency of the largest spectral peak, interpolated between bins.
 
@@ -144,6 +145,9 @@ def fft_frequency(
         Band searched; default from 1.5/T to 0.45 of the sampling rate.
     pad : int
         Zero-padding factor.
+    positive_only : bool
+        For a complex signal, search the positive frequencies only (the arm
+        turning the positive way; pass the conjugate for the other one).
 
     Returns
     -------
@@ -157,7 +161,7 @@ def fft_frequency(
     nfft = 1 << int(np.ceil(np.log2(max(n * pad, 16))))
     spec = np.abs(np.fft.fft(yu, nfft))
     freq = np.fft.fftfreq(nfft, dt)
-    if not np.iscomplexobj(y):
+    if not np.iscomplexobj(y) or positive_only:
         keep = freq >= 0
         spec, freq = spec[keep], freq[keep]
     f_lo = 1.5 / duration if f_min_hz is None else f_min_hz

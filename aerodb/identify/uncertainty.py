@@ -29,7 +29,11 @@ intervals of both covered the truth in 89–98 % of the trials
 (``bench/coverage_identify.py`` reproduces the table of the README).
 
 :func:`block_indices` draws circular moving-block bootstrap resamples of the
-residuals (Politis & Romano), block length from the same correlation scale.
+residuals (Politis & Romano), block length from the AR(1) correlation time;
+:func:`sieve_resamples` draws AR-sieve resamples (Bühlmann 1997: whiten the
+residuals with their AR(p) model, resample the innovations, colour them
+again), which keep the whole autocorrelation and are better calibrated for
+short, strongly coloured records.
 
 Several channels (the complex angle ξ = β + iα fitted as two real
 channels) are handled with their cross-correlations R_cd(k).
@@ -50,6 +54,7 @@ __all__ = [
     "coloured_covariance",
     "parzen_bandwidth",
     "parzen_weights",
+    "sieve_resamples",
     "white_covariance",
 ]
 
@@ -294,3 +299,27 @@ def block_indices(
     starts = rng.integers(0, n, size=(n_resamples, n_blocks))
     idx = (starts[:, :, None] + np.arange(block)) % n
     return idx.reshape(n_resamples, -1)[:, :n]
+
+
+def sieve_resamples(
+    resid: NDArray, n_resamples: int, rng: np.random.Generator, *, n_params: int = 0
+) -> NDArray:
+    """AR-sieve bootstrap resamples of a residual series, shape (n_resamples, N).
+
+    The residuals are whitened by their AR(p) model (:func:`ar_fit`), the
+    centred innovations (inflated by √(N/(N − n_params)) for the fitted
+    parameters) are drawn with replacement and filtered by the AR model again,
+    after a burn-in of 10 correlation times.
+    """
+    from scipy.signal import lfilter
+
+    r = np.asarray(resid, float) - np.mean(resid)
+    n = r.size
+    coeffs, _ = ar_fit(r)
+    den = np.concatenate(([1.0], -coeffs))
+    innov = lfilter(den, [1.0], r)[coeffs.size :]
+    innov = (innov - innov.mean()) * np.sqrt(n / max(n - n_params, 1))
+    rho = float(np.clip(np.abs(_lag1(r[:, None]))[0], 0.0, 0.99))
+    burn = int(min(10 * (1 + rho) / (1 - rho) + 10 * coeffs.size, 5 * n))
+    draws = innov[rng.integers(0, innov.size, size=(n_resamples, n + burn))]
+    return lfilter([1.0], den, draws, axis=1)[:, burn:]

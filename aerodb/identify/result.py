@@ -284,6 +284,9 @@ class JointResult:
     method: dict[str, Any]
     notes: list[str] = field(default_factory=list)
 
+    def __getitem__(self, name: str) -> Estimate:
+        return self.estimates[name]
+
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
         out: dict[str, Any] = {

@@ -1,0 +1,81 @@
+"""Reading attitude tables (CSV, Parquet): columns, provenance, broken files."""
+
+from __future__ import annotations
+
+import hashlib
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from aerodb.errors import IdentificationError, InputFileError
+from aerodb.identify.attitude_io import read_attitude
+
+
+@pytest.fixture
+def table():
+    t = np.arange(50) / 1000
+    return pd.DataFrame(
+        {
+            "frame": np.arange(50),
+            "t_s": t,
+            "roll_deg": 0.0,
+            "pitch_deg": 1.0,
+            "alpha_deg": np.sin(t),
+            "beta_deg": np.cos(t),
+            "flags": 0,
+        }
+    )
+
+
+@pytest.mark.parametrize("suffix", [".csv", ".parquet"])
+def test_reads_tracking_table(tmp_path, table, suffix):
+    path = tmp_path / f"attitude{suffix}"
+    table.loc[7, "alpha_deg"] = np.nan
+    if suffix == ".csv":
+        table.to_csv(path, index=False)
+    else:
+        table.to_parquet(path)
+    rec = read_attitude(path)
+    assert rec.sha256 == hashlib.sha256(path.read_bytes()).hexdigest()
+    assert rec.source == str(path)
+    assert (rec.n_rows, rec.n_skipped, rec.n_gaps) == (50, 1, 1)
+    assert rec.beta_rad is not None
+    assert rec.alpha_rad == pytest.approx(np.deg2rad(np.delete(np.sin(table.t_s), 7)))
+    assert read_attitude(path, use_beta=False).beta_rad is None
+
+
+def test_missing_column(tmp_path, table):
+    path = tmp_path / "a.csv"
+    table.drop(columns="alpha_deg").to_csv(path, index=False)
+    with pytest.raises(InputFileError, match="missing column.*alpha_deg"):
+        read_attitude(path)
+
+
+def test_garbled_value_names_the_line(tmp_path, table):
+    path = tmp_path / "a.csv"
+    table.astype({"alpha_deg": object}).assign(
+        alpha_deg=lambda d: d.alpha_deg.where(d.index != 4, "x1.2")
+    ).to_csv(path, index=False)
+    with pytest.raises(InputFileError, match=r"line 6.*non-numeric value 'x1.2'"):
+        read_attitude(path)
+
+
+def test_unreadable_files(tmp_path):
+    with pytest.raises(InputFileError, match="no such file"):
+        read_attitude(tmp_path / "none.csv")
+    bad = tmp_path / "broken.parquet"
+    bad.write_bytes(b"PAR1 this is not parquet")
+    with pytest.raises(InputFileError, match="cannot read the table"):
+        read_attitude(bad)
+    odd = tmp_path / "a.xlsx"
+    odd.write_text("x")
+    with pytest.raises(InputFileError, match="unknown table format"):
+        read_attitude(odd)
+
+
+def test_unsorted_time(tmp_path, table):
+    path = tmp_path / "a.csv"
+    table.iloc[[0, 2, 1, *range(3, 50)]].to_csv(path, index=False)
+    with pytest.raises(IdentificationError, match="not strictly increasing"):
+        read_attitude(path)

@@ -1,0 +1,145 @@
+"""``aerodb identify`` through click's CliRunner: JSON, text, plot, exit codes."""
+
+from __future__ import annotations
+
+import hashlib
+import json
+
+import numpy as np
+import pandas as pd
+import pytest
+from click.testing import CliRunner
+
+from aerodb.cli import cli
+from aerodb.identify import identify, read_attitude
+
+from .conftest import damped, paper_ab
+
+PAPER = ["--mach", "2", "--p-inf", "51122", "--t-inf", "166.7", "--d", "0.04", "--iy", "9.3e-4"]
+
+
+@pytest.fixture
+def tables(tmp_path):
+    """Tests #2 and #3 of Table 2, synthetic: 29.86 and 29.53 Hz, Cmq -37.1 and -37.3."""
+    paths = []
+    rng = np.random.default_rng(8)
+    for k, (cma, cmq) in enumerate(((-4.55, -37.1), (-4.45, -37.3))):
+        a, b = paper_ab(cma, cmq)
+        t = np.arange(6000) / 20000
+        df = pd.DataFrame(
+            {
+                "frame": np.arange(t.size),
+                "t_s": t,
+                "alpha_deg": damped(t, a, b) + 0.03 * rng.standard_normal(t.size),
+                "beta_deg": 0.2 * damped(t, a, b) + 0.03 * rng.standard_normal(t.size),
+            }
+        )
+        df.loc[100:104, "alpha_deg"] = np.nan
+        path = tmp_path / f"test{k + 2}.csv"
+        df.to_csv(path, index=False)
+        paths.append(str(path))
+    return paths
+
+
+def test_json_per_test_and_pooled(tables, paper_flow, paper_ref):
+    res = CliRunner().invoke(cli, ["identify", *tables, *PAPER, "--json", "--bootstrap", "50"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    assert [t["label"] for t in doc["tests"]] == ["test2", "test3"]
+    for part in (*doc["tests"], doc["pooled"], doc["joint"]):
+        for q in ("cm_alpha", "cm_q"):
+            assert {"value", "sigma", "ci95"} <= set(part[q])
+    for part in (*doc["tests"], doc["pooled"]):
+        for q in ("frequency_hz", "A_per_s", "B_rad_per_s"):
+            assert {"value", "sigma", "ci95"} <= set(part[q])
+    t2, t3 = doc["tests"]
+    assert t2["cm_alpha"]["value"] == pytest.approx(-4.55, abs=0.005)
+    assert t3["cm_alpha"]["value"] == pytest.approx(-4.45, abs=0.005)
+    assert t2["cm_q"]["value"] == pytest.approx(-37.1, abs=0.5)
+    prov = t2["provenance"]
+    with open(tables[0], "rb") as fh:
+        assert prov["sha256"] == hashlib.sha256(fh.read()).hexdigest()
+    assert prov["n_skipped"] == 5 and prov["n_gaps"] == 1
+    assert prov["normalisation"] == "ballistic qd/V"
+    assert prov["window"]["method"] == "auto"
+    assert prov["flow"]["p_pa"] == 51122.0
+    assert t2["planarity"]["is_planar"] is True
+    # the CLI's JSON is the library's to_dict()
+    lib = identify(read_attitude(tables[0]), paper_flow, paper_ref, n_bootstrap=50).to_dict()
+    assert json.loads(json.dumps(lib)) == t2
+
+
+def test_text_output_and_plot(tables, tmp_path):
+    png = tmp_path / "fig.png"
+    res = CliRunner().invoke(
+        cli,
+        ["identify", *tables, *PAPER, "--plot", str(png), "--bootstrap", "0", "--t-start", "0.01"],
+    )
+    assert res.exit_code == 0, res.output
+    assert "pooled (mean)" in res.output and "joint fit" in res.output
+    assert "given start, auto end" in res.output
+    assert "skipped 5 NaN rows in 1 gap(s)" in res.output
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n" and png.stat().st_size > 20000
+
+
+def test_case_file(tables, tmp_path):
+    case = tmp_path / "case.toml"
+    case.write_text(
+        "[model]\nd_m = 0.04\niy_kg_m2 = 9.3e-4\n[flow]\nmach = 2.0\np0_pa = 4.1e5\nt0_k = 298.0\n"
+    )
+    res = CliRunner().invoke(
+        cli, ["identify", tables[0], "--case", str(case), "--json", "--bootstrap", "0"]
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    # the tunnel's stagnation conditions give a 2.4 % smaller |Cmα| than the CFD basis
+    assert doc["tests"][0]["cm_alpha"]["value"] == pytest.approx(-4.55 * 0.976, abs=0.006)
+    assert doc["joint"] is None
+
+
+def test_usage_errors_exit_2(tables, tmp_path):
+    runner = CliRunner()
+    res = runner.invoke(cli, ["identify", tables[0], "--mach", "2"])
+    assert res.exit_code == 2 and "missing --p-inf" in res.output
+    case = tmp_path / "c.toml"
+    case.write_text("")
+    res = runner.invoke(cli, ["identify", tables[0], "--case", str(case), "--mach", "2"])
+    assert res.exit_code == 2 and "not both" in res.output
+    assert runner.invoke(cli, ["identify", *PAPER]).exit_code == 2
+
+
+def test_bad_data_exit_1(tmp_path):
+    runner = CliRunner()
+    path = tmp_path / "flat.csv"
+    t = np.arange(3000) / 10000
+    pd.DataFrame(
+        {"t_s": t, "alpha_deg": 0.001 * np.random.default_rng(0).standard_normal(t.size)}
+    ).to_csv(path, index=False)
+    res = runner.invoke(cli, ["identify", str(path), *PAPER])
+    assert res.exit_code == 1 and "no oscillation" in res.output
+    res = runner.invoke(cli, ["identify", str(tmp_path / "none.csv"), *PAPER])
+    assert res.exit_code == 1 and "no such file" in res.output
+    case = tmp_path / "c.toml"
+    case.write_text("[model]\nd_m = 0.04\n[flow]\nmach = 2\np_pa = 1e5\nt_k = 300\n")
+    res = runner.invoke(cli, ["identify", str(path), "--case", str(case)])
+    assert res.exit_code == 1 and "missing key 'iy_kg_m2'" in res.output
+
+
+def test_help_has_an_example():
+    res = CliRunner().invoke(cli, ["identify", "--help"])
+    assert res.exit_code == 0 and "Example:" in res.output and "--model" in res.output
+
+
+def test_epicyclic_model_and_exact_relation(tables):
+    runner = CliRunner()
+    base = ["identify", tables[0], *PAPER, "--json", "--bootstrap", "0"]
+    epi = json.loads(runner.invoke(cli, [*base, "--model", "epicyclic"]).output)["tests"][0]
+    assert epi["model"] == "epicyclic" and epi["cm_alpha"]["ci95_bootstrap"] is None
+    assert epi["cm_alpha"]["value"] == pytest.approx(-4.55, abs=0.006)
+    paper = json.loads(runner.invoke(cli, base).output)["tests"][0]
+    exact = json.loads(runner.invoke(cli, [*base, "--exact"]).output)["tests"][0]
+    a, b = paper["A_per_s"]["value"], paper["B_rad_per_s"]["value"]
+    assert exact["cm_alpha"]["value"] / paper["cm_alpha"]["value"] == pytest.approx(
+        1 + (a / b) ** 2, rel=1e-9
+    )
+    assert exact["provenance"]["method"]["exact_relation"] is True

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
-from scipy.optimize import least_squares
+from scipy.optimize import leastsq
 
 from ..errors import FitConvergenceError, IdentificationError
 from .spectral import (
@@ -389,31 +389,35 @@ def fit_planar(
     tau = tw - t_ref
     theta0 = _linear_start(tau, yw, logdec.a_per_s, 2.0 * np.pi * fft.frequency_hz)
 
+    cache: dict[bytes, NDArray] = {}
+
     def fun(th: NDArray) -> NDArray:
-        return damped_sine(tau, th) - yw
+        model, jmat = _model_and_jacobian(tau, th)
+        cache.clear()
+        cache[th.tobytes()] = jmat  # MINPACK asks for the Jacobian where it evaluated
+        return model - yw
 
-    def jac(th: NDArray) -> NDArray:
-        return damped_sine_jacobian(tau, th)
+    def jac_t(th: NDArray) -> NDArray:
+        jmat = cache.get(th.tobytes())
+        jmat = jmat if jmat is not None else damped_sine_jacobian(tau, th)
+        return jmat.T  # column-major derivatives, what MINPACK's lmder stores
 
-    try:
-        sol = least_squares(
-            fun,
-            theta0,
-            jac=jac,
-            method="lm",
-            x_scale="jac",
-            xtol=1e-12,
-            ftol=1e-12,
-            gtol=1e-12,
-            max_nfev=200 * theta0.size,
-        )
-    except (ValueError, np.linalg.LinAlgError) as exc:  # pragma: no cover - defensive
-        msg = f"{name}: damped-sine fit failed: {exc}"
-        raise FitConvergenceError(msg) from exc
-    theta = sol.x
-    if sol.status <= 0 or not np.all(np.isfinite(theta)):
+    # MINPACK's lmder (Levenberg-Marquardt, analytic Jacobian), called directly
+    theta, _, info, message, ier = leastsq(
+        fun,
+        theta0,
+        Dfun=jac_t,
+        col_deriv=True,
+        full_output=True,
+        xtol=1e-10,
+        ftol=1e-10,
+        gtol=1e-10,
+        maxfev=200 * (theta0.size + 1),
+    )
+    nfev = int(info["nfev"])
+    if ier not in (1, 2, 3, 4) or not np.all(np.isfinite(theta)):
         msg = (
-            f"{name}: damped-sine fit did not converge ({sol.message}); "
+            f"{name}: damped-sine fit did not converge ({message.strip()}); "
             "try a window without the perturbation transient (--t-start)"
         )
         raise FitConvergenceError(msg)
@@ -460,7 +464,7 @@ def fit_planar(
         logdec=logdec,
         n=int(tw.size),
         rss=float(resid @ resid),
-        nfev=int(sol.nfev),
+        nfev=nfev,
         t=tw,
         y=yw,
         residual=resid,

@@ -19,6 +19,7 @@ from dataclasses import dataclass
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
+from scipy import fft as sp_fft
 from scipy.signal import butter, sosfiltfilt
 
 from ..errors import IdentificationError
@@ -124,10 +125,10 @@ def fft_frequency(
     *,
     f_min_hz: float | None = None,
     f_max_hz: float | None = None,
-    pad: int = 8,
+    pad: int = 4,
     positive_only: bool = False,
 ) -> FftEstimate:
-    """Frequency of the largest spectral peak, interpolated between bins.
+    """Find the frequency of the largest spectral peak, interpolated between bins.
 
     The mean is removed, a Hann window applied and the signal zero padded to
     ``pad`` times its length (next power of two); the peak of the magnitude is
@@ -159,11 +160,15 @@ def fft_frequency(
     duration = n * dt
     yu = (yu - yu.mean()) * np.hanning(n)
     nfft = 1 << int(np.ceil(np.log2(max(n * pad, 16))))
-    spec = np.abs(np.fft.fft(yu, nfft))
-    freq = np.fft.fftfreq(nfft, dt)
-    if not np.iscomplexobj(y) or positive_only:
-        keep = freq >= 0
-        spec, freq = spec[keep], freq[keep]
+    if np.iscomplexobj(y):
+        spec = np.abs(sp_fft.fft(yu, nfft))
+        freq = np.fft.fftfreq(nfft, dt)
+        if positive_only:
+            keep = freq >= 0
+            spec, freq = spec[keep], freq[keep]
+    else:
+        spec = np.abs(sp_fft.rfft(yu, nfft))
+        freq = np.fft.rfftfreq(nfft, dt)
     f_lo = 1.5 / duration if f_min_hz is None else f_min_hz
     f_hi = 0.45 / dt if f_max_hz is None else f_max_hz
     band = (np.abs(freq) >= f_lo) & (np.abs(freq) <= f_hi)

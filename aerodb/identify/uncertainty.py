@@ -43,6 +43,7 @@ from __future__ import annotations
 
 import numpy as np
 from numpy.typing import NDArray
+from scipy import fft as sp_fft
 from scipy.signal import fftconvolve
 
 __all__ = [
@@ -156,9 +157,9 @@ def ar_fit(resid: NDArray, p_max: int | None = None) -> tuple[NDArray, float]:
     x = np.asarray(resid, float) - np.mean(resid)
     n = x.size
     p_max = int(min(40, n // 10)) if p_max is None else int(p_max)
-    nfft = 1 << int(np.ceil(np.log2(2 * n)))
-    f = np.fft.rfft(x, nfft)
-    acov = np.fft.irfft(f.real**2 + f.imag**2, nfft)[: p_max + 1] / n
+    nfft = sp_fft.next_fast_len(2 * n, real=True)
+    f = sp_fft.rfft(x, nfft)
+    acov = sp_fft.irfft(f.real**2 + f.imag**2, nfft)[: p_max + 1] / n
     if acov[0] <= 0:
         return np.zeros(0), 0.0
     best_aic, best_a, best_e = n * np.log(acov[0]), np.zeros(0), float(acov[0])
@@ -178,14 +179,28 @@ def ar_fit(resid: NDArray, p_max: int | None = None) -> tuple[NDArray, float]:
 
 
 def ar_autocovariance(coeffs: NDArray, sigma2: float, n_lags: int) -> NDArray:
-    """Autocovariance γ(0..n_lags−1) of an AR model, from its spectrum by inverse FFT."""
+    """Autocovariance γ(0..n_lags−1) of an AR model, from its spectrum by inverse FFT.
+
+    Lags where the model's slowest pole has decayed below 1e-13 are zero (the
+    transform is sized to the decay, not to ``n_lags``).
+    """
     coeffs = np.asarray(coeffs, float)
-    nfft = 1 << int(np.ceil(np.log2(max(4 * n_lags, 64))))
+    decay = n_lags
+    if coeffs.size:
+        r = float(np.max(np.abs(np.roots(np.concatenate(([1.0], -coeffs))))))
+        if r < 1.0:
+            decay = min(n_lags, int(np.ceil(np.log(1e-13) / np.log(max(r, 1e-3)))) + coeffs.size)
+    else:
+        decay = 1
+    nfft = sp_fft.next_fast_len(max(4 * decay, 64), real=True)
     poly = np.zeros(nfft)
     poly[0] = 1.0
     poly[1 : coeffs.size + 1] = -coeffs
-    spec = sigma2 / np.abs(np.fft.rfft(poly)) ** 2
-    return np.fft.irfft(spec, nfft)[:n_lags]
+    spec = sigma2 / np.abs(sp_fft.rfft(poly)) ** 2
+    out = np.zeros(n_lags)
+    m = min(decay, n_lags)
+    out[:m] = sp_fft.irfft(spec, nfft)[:m]
+    return out
 
 
 def coloured_covariance(
@@ -284,7 +299,13 @@ def _ar_bracket(jac: NDArray, resid: NDArray, n_params: int) -> tuple[NDArray, f
         coeffs, s2 = ar_fit(resid[:, ci])
         order = max(order, coeffs.size)
         g = ar_autocovariance(coeffs, s2 * dof, n)
-        # Σ_j γ(i−j) J_j as a convolution with the symmetric γ(−(N−1)..N−1)
+        # γ of a stable AR model decays geometrically: drop the lags below 1e-12 γ(0)
+        big = np.flatnonzero(np.abs(g) > 1e-12 * g[0])
+        g = g[: big[-1] + 1] if big.size else g[:1]
+        if g.size == 1:
+            tj[:, ci, :] = g[0] * jac[:, ci, :]
+            continue
+        # Σ_j γ(i−j) J_j as a convolution with the symmetric γ(−L..L)
         h = np.concatenate((g[:0:-1], g))
         tj[:, ci, :] = fftconvolve(jac[:, ci, :], h[:, None], mode="same", axes=0)
     middle = jac.reshape(n * c, p).T @ tj.reshape(n * c, p)

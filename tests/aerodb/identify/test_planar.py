@@ -130,12 +130,12 @@ def test_non_monotonic_time_and_nan_are_refused():
 def test_non_convergence_raises(monkeypatch, signal):
     a, b = paper_ab(CMA_TRUE, CMQ_TRUE)
     t, y = signal(np.random.default_rng(1), a=a, b=b)
-    real = planar.least_squares
+    real = planar.leastsq
 
     def one_step(*args, **kwargs):
-        kwargs["max_nfev"] = 1
+        kwargs["maxfev"] = 2
         return real(*args, **kwargs)
 
-    monkeypatch.setattr(planar, "least_squares", one_step)
+    monkeypatch.setattr(planar, "leastsq", one_step)
     with pytest.raises(FitConvergenceError, match="did not converge"):
         fit_planar(t, np.deg2rad(y), t_start_s=0.0)

@@ -81,6 +81,8 @@ def read_attitude(path: str | PathLike[str], *, use_beta: bool = True) -> Attitu
             hint="the attitude table needs t_s [s] and alpha_deg [deg] (beta_deg optional)",
         )
     use = [*REQUIRED, *(["beta_deg"] if use_beta and "beta_deg" in columns else [])]
+    if "beta_deg" in use and df["beta_deg"].isna().all():
+        use.remove("beta_deg")  # an empty sideslip column: a pitch-only table
     data = {}
     for name in use:
         col = pd.to_numeric(df[name], errors="coerce")

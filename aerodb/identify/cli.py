@@ -39,11 +39,12 @@ def _conditions(
     if missing:
         flags = ", ".join("--" + k.replace("_", "-") for k in missing)
         raise click.UsageError(f"give --case case.toml, or all of the conditions (missing {flags})")
+    vals = {k: float(v) for k, v in opts.items() if v is not None}
     try:
-        flow = FreeStream.from_static(opts["mach"], opts["p_inf"], opts["t_inf"])
+        flow = FreeStream.from_static(vals["mach"], vals["p_inf"], vals["t_inf"])
     except CfdPostprocError as exc:
         raise ConfigError(str(exc)) from exc
-    return flow, ModelReference(opts["d"], opts["iy"], area)
+    return flow, ModelReference(vals["d"], vals["iy"], area)
 
 
 def _fmt(e: Any, digits: int) -> str:

@@ -16,7 +16,7 @@
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import pandas as pd
@@ -201,7 +201,7 @@ def table2(
     rows = {}
     order = ("frequency_hz", "cm_alpha", "cm_q", "A_per_s", "B_rad_per_s")
 
-    def row(src: dict[str, Estimate | Pooled]) -> dict[str, float]:
+    def row(src: Mapping[str, Estimate | Pooled]) -> dict[str, float]:
         out = {}
         for q in order:
             e = src.get(q)

@@ -79,3 +79,10 @@ def test_unsorted_time(tmp_path, table):
     table.iloc[[0, 2, 1, *range(3, 50)]].to_csv(path, index=False)
     with pytest.raises(IdentificationError, match="not strictly increasing"):
         read_attitude(path)
+
+
+def test_empty_beta_column_is_ignored(tmp_path, table):
+    path = tmp_path / "a.csv"
+    table.assign(beta_deg=np.nan).to_csv(path, index=False)
+    rec = read_attitude(path)
+    assert rec.beta_rad is None and rec.n_skipped == 0

@@ -1,15 +1,20 @@
 """Read an attitude table (CSV or Parquet) into an :class:`~.record.AttitudeRecord`.
 
-The table of the tracking step (``aerodb stereo track``) has the columns
-``frame, t_s, roll_deg, pitch_deg, yaw_deg, …, alpha_deg, beta_deg, …``; this
-reader needs ``t_s`` and ``alpha_deg`` and uses ``beta_deg`` when it is
-there.  Other columns are ignored.  Rows with NaN in a used column are skipped
-and counted (:meth:`~.record.AttitudeRecord.from_arrays`).
+The table of the tracking step (:mod:`aerodb.stereo.attitude_io`) has the
+columns ``frame, t_s, roll_deg, pitch_deg, yaw_deg, …, alpha_deg, beta_deg,
+…``; this reader needs only ``t_s`` and ``alpha_deg`` (a hand-made or
+other tool's table works too) and uses ``beta_deg`` when it is there.  Other
+columns are ignored.  Rows with NaN in a used column are skipped and counted
+(:meth:`~.record.AttitudeRecord.from_arrays`).  The JSON metadata the
+tracking step stores in a Parquet schema (conventions, recordings,
+calibration) is kept in :attr:`~.record.AttitudeRecord.metadata`, so it
+reaches the provenance of the result.
 """
 
 from __future__ import annotations
 
 import hashlib
+import json
 from os import PathLike
 from pathlib import Path
 
@@ -17,6 +22,7 @@ import numpy as np
 import pandas as pd
 
 from ..errors import IdentificationError, InputFileError
+from ..stereo.attitude_io import METADATA_KEY
 from .record import AttitudeRecord
 
 __all__ = ["read_attitude", "sha256_of"]
@@ -58,11 +64,18 @@ def read_attitude(path: str | PathLike[str], *, use_beta: bool = True) -> Attitu
     if not path.is_file():
         raise InputFileError(path, "no such file", hint="give the attitude table of the test")
     suffix = path.suffix.lower()
+    metadata: dict = {}
     try:
         if suffix == ".csv":
-            df = pd.read_csv(path, comment="#")
+            df = pd.read_csv(path)
         elif suffix in (".parquet", ".pq"):
-            df = pd.read_parquet(path)
+            import pyarrow.parquet as pq
+
+            arrow = pq.read_table(path)
+            raw = (arrow.schema.metadata or {}).get(METADATA_KEY)
+            if raw:
+                metadata = json.loads(raw.decode("utf-8"))
+            df = arrow.to_pandas()
         else:
             raise InputFileError(
                 path, f"unknown table format {suffix!r}", hint="use .csv or .parquet"
@@ -105,6 +118,7 @@ def read_attitude(path: str | PathLike[str], *, use_beta: bool = True) -> Attitu
             data.get("beta_deg"),
             source=str(path),
             sha256=sha256_of(path),
+            metadata=metadata,
         )
     except IdentificationError:
         raise

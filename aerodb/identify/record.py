@@ -47,6 +47,9 @@ class AttitudeRecord:
         Rows skipped because a used column (or t) was NaN/inf.
     n_gaps : int
         Number of separate runs of skipped rows.
+    metadata : dict
+        What the file says about itself (the tracking step's conventions,
+        recordings and calibration in a Parquet table's schema metadata).
     """
 
     t_s: NDArray = field(repr=False)
@@ -57,6 +60,7 @@ class AttitudeRecord:
     n_rows: int = 0
     n_skipped: int = 0
     n_gaps: int = 0
+    metadata: dict = field(default_factory=dict, repr=False)
 
     @classmethod
     def from_arrays(
@@ -67,6 +71,7 @@ class AttitudeRecord:
         *,
         source: str | None = None,
         sha256: str | None = None,
+        metadata: dict | None = None,
     ) -> AttitudeRecord:
         """Build a record from columns in degrees, skipping and counting NaN gaps.
 
@@ -110,6 +115,7 @@ class AttitudeRecord:
             n_rows=int(t.size),
             n_skipped=int(bad.sum()),
             n_gaps=_count_runs(bad),
+            metadata=dict(metadata or {}),
         )
 
     @property

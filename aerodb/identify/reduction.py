@@ -316,6 +316,7 @@ def identify(
         normalisation=NORMALISATION,
         cm_q_meaning=CM_Q_MEANING,
         software=f"aerodb {__version__}",
+        source_metadata=record.metadata,
     )
     f_fft = pfit.fft.frequency_hz
     fits: dict[str, Any] = {"planar": pfit}

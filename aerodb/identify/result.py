@@ -159,6 +159,8 @@ class Provenance:
     cm_q_meaning : str
     software : str
         ``aerodb <version>``.
+    source_metadata : dict
+        What the input file said about itself (the tracking step's metadata).
     """
 
     source: str | None
@@ -173,6 +175,7 @@ class Provenance:
     normalisation: str
     cm_q_meaning: str
     software: str
+    source_metadata: dict[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """JSON form."""
@@ -190,6 +193,7 @@ class Provenance:
                 "normalisation": self.normalisation,
                 "cm_q_meaning": self.cm_q_meaning,
                 "software": self.software,
+                "source_metadata": dict(self.source_metadata),
             }
         )
 

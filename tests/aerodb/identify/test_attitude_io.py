@@ -86,3 +86,29 @@ def test_empty_beta_column_is_ignored(tmp_path, table):
     table.assign(beta_deg=np.nan).to_csv(path, index=False)
     rec = read_attitude(path)
     assert rec.beta_rad is None and rec.n_skipped == 0
+
+
+@pytest.mark.parametrize("suffix", [".parquet", ".csv"])
+def test_reads_the_tracking_steps_table(tmp_path, suffix):
+    """A table written by aerodb.stereo.attitude_io (the tracking issue's output)."""
+    from aerodb.stereo.attitude_io import write_attitude
+    from aerodb.stereo.pose import ATTITUDE_COLUMNS
+
+    n = 40
+    t = np.arange(n) / 20000
+    df = pd.DataFrame({c: np.zeros(n) for c in ATTITUDE_COLUMNS})
+    df["frame"] = np.arange(n)
+    df["n_markers"] = 6
+    df["flags"] = 0
+    df["t_s"] = t
+    df["alpha_deg"] = 1.7 * np.sin(180 * t)
+    df["beta_deg"] = 0.1 * np.cos(180 * t)
+    df.loc[5, ["alpha_deg", "beta_deg"]] = np.nan  # a frame with too few markers
+    path = write_attitude(df, tmp_path / f"att{suffix}", metadata={"recording": "run12"})
+    rec = read_attitude(path)
+    keep = np.arange(n) != 5
+    assert np.array_equal(rec.t_s, t[keep])
+    assert np.array_equal(rec.alpha_rad, np.deg2rad(df["alpha_deg"].to_numpy()[keep]))
+    assert (rec.n_skipped, rec.n_gaps) == (1, 1)
+    if suffix == ".parquet":
+        assert rec.metadata["recording"] == "run12"

@@ -194,7 +194,12 @@ def identify_command(
       aerodb identify attitude.csv --case cases/drev_isl_m2/case.toml --json
     """
     from ..cli import run_safely
+    from ..stereo.plots import FIGURE_FORMATS
 
+    if plot_path and not plot_path.lower().endswith(FIGURE_FORMATS):
+        raise click.BadParameter(
+            f"{plot_path}: use one of {', '.join(FIGURE_FORMATS)}", param_hint="--plot"
+        )
     flow, ref = run_safely(
         _conditions, case, {"mach": mach, "p_inf": p_inf, "t_inf": t_inf, "d": d, "iy": iy}, area
     )

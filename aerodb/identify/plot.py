@@ -18,6 +18,7 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
+from ..stereo.plots import save_figure  # noqa: E402
 from .record import AttitudeRecord  # noqa: E402
 from .result import IdentificationResult  # noqa: E402
 
@@ -43,6 +44,11 @@ def plot_fits(
     -------
     Path
         The file written.
+
+    Raises
+    ------
+    ValueError
+        A suffix other than ``.png`` or ``.svg``.
     """
     path = Path(path)
     n = len(results)
@@ -60,22 +66,36 @@ def plot_fits(
         pfit = res.fits["planar"]
         ax.plot(rec.t_s, np.rad2deg(rec.alpha_rad), ".", ms=1.5, color="0.55", label="measured α")
         tt = np.linspace(pfit.t[0], pfit.t[-1], 4000)
-        ax.plot(
-            tt,
-            np.rad2deg(pfit.model(tt)),
-            "-",
-            lw=1.2,
-            color="C3",
-            label=r"fit, Eq 12: $\alpha_{max}\,e^{At}\sin(Bt+\varphi_0)+\alpha_0$",
-        )
+        epi = res.fits.get("epicyclic")
+        if res.model == "epicyclic" and epi is not None:
+            ax.plot(
+                tt,
+                np.rad2deg(epi.model(tt).imag),
+                "-",
+                lw=1.2,
+                color="C0",
+                label="fit, two-arm model: Im ξ",
+            )
+        else:
+            ax.plot(
+                tt,
+                np.rad2deg(pfit.model(tt)),
+                "-",
+                lw=1.2,
+                color="C3",
+                label=r"fit, Eq 12: $\alpha_{max}\,e^{At}\sin(Bt+\varphi_0)+\alpha_0$",
+            )
         for x in (pfit.window.t_start_s, pfit.window.t_end_s):
             ax.axvline(x, color="0.3", lw=0.6, ls=":")
         e = res.estimates
-        ax.set_title(
-            f"{res.label}: f = {e['frequency_hz'].value:.3f} Hz, A = {e['A_per_s'].value:.2f} 1/s,"
-            f" Cmα = {e['cm_alpha'].value:.3f}, Cmq+Cmα̇ = {e['cm_q'].value:.1f}",
-            fontsize=9,
+        title = (
+            f"{res.label} ({res.model}): f = {e['frequency_hz'].value:.3f} Hz, "
+            f"A = {e['A_per_s'].value:.2f} 1/s, Cmα = {e['cm_alpha'].value:.3f}, "
+            f"Cmq+Cmα̇ = {e['cm_q'].value:.1f}"
         )
+        if res.model == "planar" and (res.planarity or {}).get("planar_fit_adequate") is False:
+            title += "\nplanar fit INADEQUATE: the motion is not planar (use --model epicyclic)"
+        ax.set_title(title, fontsize=9)
         ax.set_xlabel("time t [s]")
         ax.set_ylabel("angle of attack α [deg]")
         ax.grid(alpha=0.3)
@@ -107,6 +127,7 @@ def plot_fits(
             axp.set_aspect("equal", adjustable="datalim")
             axp.grid(alpha=0.3)
     fig.tight_layout()
-    fig.savefig(path, dpi=130)
-    plt.close(fig)
-    return path
+    try:
+        return save_figure(fig, path, dpi=130)
+    finally:
+        plt.close(fig)

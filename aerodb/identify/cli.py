@@ -177,7 +177,7 @@ def identify_command(
     as_json: bool,
     plot_path: str | None,
 ) -> None:
-    r"""Identify Cmα and Cmq+Cmα̇ from free-oscillation attitude tables.
+    """Identify Cmα and Cmq+Cmα̇ from free-oscillation attitude tables.
 
     Each ATTITUDE table (CSV or Parquet) needs t_s and alpha_deg (beta_deg
     optional, used for the planarity check and the epicyclic model).  The
@@ -189,10 +189,10 @@ def identify_command(
 
     \b
     Example:
-      aerodb identify test2.parquet test3.parquet \\
-          --mach 2 --p-inf 51122 --t-inf 166.7 --d 0.040 --iy 9.3e-4 --plot fit.png
+      aerodb identify test2.parquet test3.parquet --mach 2 --p-inf 51122
+          --t-inf 166.7 --d 0.040 --iy 9.3e-4 --plot fit.png
       aerodb identify attitude.csv --case cases/drev_isl_m2/case.toml --json
-    """
+    """  # noqa: D301 (click's \b keeps the example's lines)
     from ..cli import run_safely
     from ..stereo.plots import FIGURE_FORMATS
 

@@ -58,11 +58,13 @@ def main() -> None:
     ap.add_argument("--trials", type=int, default=200)
     ap.add_argument("--bootstrap", action="store_true", help="also the bootstrap (slow)")
     ap.add_argument("--seed", type=int, default=1)
+    ap.add_argument("--cases", type=str, default="", help="comma-separated case numbers (0-7)")
     args = ap.parse_args()
     truth = np.array([A_TRUE, B_TRUE])
     cols = ["white", "ar", "parzen"] + (["block", "sieve"] if args.bootstrap else [])
     print(f"{'case':<30}" + "".join(f"{c + ' A/B':>14}" for c in cols))
-    for label, fs, sig, kind, par in CASES:
+    chosen = [int(c) for c in args.cases.split(",")] if args.cases else range(len(CASES))
+    for label, fs, sig, kind, par in (CASES[i] for i in chosen):
         rng = np.random.default_rng(args.seed)
         hits = {c: np.zeros(2) for c in cols}
         for k in range(args.trials):

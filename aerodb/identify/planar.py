@@ -442,8 +442,11 @@ def fit_planar(
     boot = None
     block = 0
     if n_bootstrap > 0:
+        if bootstrap_kind not in ("block", "sieve"):
+            msg = f"unknown bootstrap kind {bootstrap_kind!r}: use 'block' or 'sieve'"
+            raise IdentificationError(msg)
         rng = np.random.default_rng(rng)
-        block = block_length(resid)
+        block = block_length(resid) if bootstrap_kind == "block" else 0
         tol = 1e-4 * np.sqrt(np.diag(cov))
         boot = _bootstrap(tau, damped_sine(tau, theta), resid, theta, n_bootstrap, block, rng, tol)
         if boot.shape[0] < 0.9 * n_bootstrap:
@@ -470,6 +473,7 @@ def fit_planar(
         residual=resid,
         bootstrap=boot,
         block=block,
+        bootstrap_kind=bootstrap_kind if boot is not None else "",
     )
 
 

@@ -173,3 +173,34 @@ def test_monte_carlo_coverage_of_bootstrap(signal, paper_flow, paper_ref, kind, 
             hits[q] += lo <= v <= hi
     for q, h in hits.items():
         assert lowest <= h / n_trials <= 0.98, (q, h / n_trials)
+
+
+def test_sieve_resamples_keep_the_autocorrelation():
+    from aerodb.identify.uncertainty import sieve_resamples
+
+    rng = np.random.default_rng(4)
+    resid = coloured(rng, 5000, 0.8)
+    draws = sieve_resamples(resid, 50, rng)
+    assert draws.shape == (50, 5000)
+    x = draws - draws.mean(axis=1, keepdims=True)
+    lag1 = np.sum(x[:, 1:] * x[:, :-1], axis=1) / np.sum(x * x, axis=1)
+    assert lag1.mean() == pytest.approx(0.8, abs=0.02)
+    assert draws.std() == pytest.approx(resid.std(), rel=0.05)
+
+
+def test_bootstrap_kind_reaches_the_provenance(signal, paper_flow, paper_ref):
+    a, b = paper_ab(CMA_TRUE, CMQ_TRUE)
+    t, y = signal(np.random.default_rng(3), a=a, b=b, phi=0.8)
+    rec = AttitudeRecord.from_arrays(t, y)
+    kinds = {}
+    for kind in ("block", "sieve"):
+        res = identify(rec, paper_flow, paper_ref, n_bootstrap=100, bootstrap_kind=kind)
+        boot = res.provenance.method["bootstrap"]
+        assert kind in boot["kind"] and boot["n"] == 100
+        assert (boot["block_samples"] > 1) == (kind == "block")
+        kinds[kind] = res["A_per_s"].ci95_bootstrap
+    assert kinds["block"] != kinds["sieve"]
+    from aerodb.errors import IdentificationError
+
+    with pytest.raises(IdentificationError, match="unknown bootstrap kind"):
+        identify(rec, paper_flow, paper_ref, n_bootstrap=10, bootstrap_kind="wild")

@@ -139,18 +139,18 @@ def test_monte_carlo_coverage_of_reported_intervals(signal, paper_flow, paper_re
 @pytest.mark.slow
 @pytest.mark.parametrize(
     ("kind", "phi", "lowest"),
-    [("block", 0.0, 0.90), ("block", 0.8, 0.85), ("sieve", 0.8, 0.85)],
+    [("block", 0.0, 0.90), ("block", 0.8, 0.85), ("sieve", 0.8, 0.90)],
 )
 def test_monte_carlo_coverage_of_bootstrap(signal, paper_flow, paper_ref, kind, phi, lowest):
     """The bootstrap's percentile intervals, 200 trials × 200 refitted resamples.
 
-    Calibrated for white noise.  On short, strongly coloured records (2.5 kHz,
-    750 samples, lag-one correlation 0.8) both the block and the AR-sieve
-    bootstrap are a few per cent narrow (86–91 % measured over seeds, where
-    the corrected-covariance intervals gave 90–94 % on the same trials): the
-    fit absorbs the noise at the oscillation frequency, which the residuals
-    then lack.  That is why the reported ``ci95`` comes from the corrected
-    covariance, and this test only bounds the bootstrap's shortfall.
+    Both kinds are calibrated for white noise.  On short, strongly coloured
+    records (2.5 kHz, 750 samples, lag-one correlation 0.8) the block
+    bootstrap is a few per cent narrow (86–90 % measured over two seeds: the
+    blocks cut the correlation at their joins), while the AR-sieve bootstrap
+    covers 90–92 %, like the corrected-covariance intervals (91–93 %) on the
+    same trials.  The reported ``ci95`` comes from the corrected covariance;
+    this test bounds the block bootstrap's shortfall and checks the sieve.
     """
     a, b = paper_ab(CMA_TRUE, CMQ_TRUE)
     truth = {"A_per_s": a, "B_rad_per_s": b, "cm_alpha": CMA_TRUE, "cm_q": CMQ_TRUE}

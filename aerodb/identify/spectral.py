@@ -16,6 +16,7 @@ they are linear in them) as arrays and return floats or small dataclasses.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from functools import lru_cache
 
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
@@ -200,8 +201,13 @@ def smooth(t: ArrayLike, y: ArrayLike, f_cut_hz: float) -> NDArray:
     wn = f_cut_hz / (0.5 * fs)
     if wn >= 1.0 or y.size < 30:
         return y.copy()
-    sos = butter(4, wn, output="sos")
-    return sosfiltfilt(sos, y)
+    return sosfiltfilt(_butter_sos(round(wn, 5)), y)
+
+
+@lru_cache(maxsize=64)
+def _butter_sos(wn: float) -> NDArray:
+    # the design is slow next to the filtering; bootstrap and Monte-Carlo loops repeat it
+    return butter(4, wn, output="sos")
 
 
 def extrema(t: ArrayLike, y: ArrayLike, frequency_hz: float) -> tuple[NDArray, NDArray]:

@@ -97,7 +97,7 @@ def plot_fits(
             title += "\nplanar fit INADEQUATE: the motion is not planar (use --model epicyclic)"
         ax.set_title(title, fontsize=9)
         ax.set_xlabel("time t [s]")
-        ax.set_ylabel("angle of attack α [deg]")
+        ax.set_ylabel("angle of attack α = pitch θ [deg]")
         ax.grid(alpha=0.3)
         ax.legend(fontsize=7, loc="upper right")
         if polar:

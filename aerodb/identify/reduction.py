@@ -269,7 +269,7 @@ def identify(
     else:
         assert epi is not None
         estimates = _epicyclic_estimates(epi, k_q, k_a, exact)
-        window = epi.window
+        window = pfit.window  # the same limits, chosen (or given) on α
         n_fit = epi.n
         fit_info = {
             "residual_rms_deg": planarity["residual_rms_deg"] if planarity else float("nan"),

@@ -25,18 +25,20 @@ Both keep the bracket positive semi-definite and fall back to s²(JᵀJ)⁻¹ fo
 white residuals.  The double sum is a convolution of the Jacobian's columns
 with R (FFT), never an N×N matrix.  Over 200 Monte-Carlo trials per case
 (paper-like signal, white, AR(1), moving-average and resonant noise) the 95 %
-intervals of both covered the truth in 89–98 % of the trials
+intervals covered the truth in 89.5–98 % of the trials with the AR estimate
+and 88.5–98 % with the Parzen one, against 17–97 % for s²(JᵀJ)⁻¹
 (``bench/coverage_identify.py`` reproduces the table of the README).
 
 :func:`block_indices` draws circular moving-block bootstrap resamples of the
 residuals (Politis & Romano), block length from the AR(1) correlation time;
 :func:`sieve_resamples` draws AR-sieve resamples (Bühlmann 1997: whiten the
 residuals with their AR(p) model, resample the innovations, colour them
-again), which keep the whole autocorrelation and are better calibrated for
-short, strongly coloured records.
+again), which keep the whole autocorrelation: better than blocks on short
+records with AR-like noise, worse on a sharp resonance (README table).
 
 Several channels (the complex angle ξ = β + iα fitted as two real
-channels) are handled with their cross-correlations R_cd(k).
+channels): ``"parzen"`` keeps their cross-correlations R_cd(k), ``"ar"``
+models each channel on its own.
 """
 
 from __future__ import annotations

@@ -486,12 +486,12 @@ def _bootstrap(
     block: int,
     rng: np.random.Generator,
     tol: NDArray,
-    chunk_elements: int = 2_000_000,
+    chunk_elements: int = 500_000,
 ) -> NDArray:
     """Residual bootstrap: refit fitted + resampled residuals (block > 0: blocks; 0: sieve)."""
     centred = resid - resid.mean()
     n = tau.size
-    chunk = max(1, chunk_elements // (5 * n))
+    chunk = max(1, chunk_elements // (5 * n))  # a few rows: the arrays stay in cache
     out = []
     for lo in range(0, n_boot, chunk):  # chunks bound the memory; each is vectorised
         m = min(chunk, n_boot - lo)

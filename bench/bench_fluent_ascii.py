@@ -28,8 +28,16 @@ from cfd_postproc.errors import OpenSurfaceWarning
 from cfd_postproc.integrate import integrate_pressure
 from cfd_postproc.io import read_surface
 
-NAMES = ["cellnumber", "x-coordinate", "y-coordinate", "z-coordinate", "pressure",
-         "x-face-area", "y-face-area", "z-face-area"]
+NAMES = [
+    "cellnumber",
+    "x-coordinate",
+    "y-coordinate",
+    "z-coordinate",
+    "pressure",
+    "x-face-area",
+    "y-face-area",
+    "z-face-area",
+]
 
 
 def write_export(path: Path, n: int) -> None:

@@ -11,7 +11,8 @@ f = 29.86 Hz; 2 deg amplitude, 0.1 deg white noise; 20 000 samples at 20 kHz):
    once (vectorised); the peer is ``curve_fit`` on each resample in a loop,
    started from the estimate, on the same resamples.
 
-Prints the median of several runs of each, and the ratio peer/ours.
+Prints the median of several runs of each (ours and the peer's alternate, so
+that both see the same load of the shared machine), and the ratio peer/ours.
 
 Run from the repository root (with the project installed, or ``PYTHONPATH=.``):
 ``python bench/bench_identify.py [--repeats N]``
@@ -46,13 +47,15 @@ def model(t, a, b, c, s, off):
     return off + np.exp(a * t) * (c * np.sin(b * t) + s * np.cos(b * t))
 
 
-def median_time(fn, repeats: int) -> float:
-    times = []
+def median_times(fn_a, fn_b, repeats: int) -> tuple[float, float]:
+    """Medians of alternating runs of two jobs (so both see the same machine load)."""
+    ta, tb = [], []
     for _ in range(repeats):
-        t0 = time.perf_counter()
-        fn()
-        times.append(time.perf_counter() - t0)
-    return statistics.median(times)
+        for fn, out in ((fn_a, ta), (fn_b, tb)):
+            t0 = time.perf_counter()
+            fn()
+            out.append(time.perf_counter() - t0)
+    return statistics.median(ta), statistics.median(tb)
 
 
 def main() -> None:
@@ -75,8 +78,11 @@ def main() -> None:
     peer, _ = curve_fit(model, t, y, p0=p0)
     assert np.allclose(ours.theta[:2], peer[:2], rtol=1e-6), (ours.theta, peer)
 
-    t_ours = median_time(lambda: fit_planar(t, y, t_start_s=0.0, t_end_s=t[-1]), args.repeats)
-    t_peer = median_time(lambda: curve_fit(model, t, y, p0=p0), args.repeats)
+    t_ours, t_peer = median_times(
+        lambda: fit_planar(t, y, t_start_s=0.0, t_end_s=t[-1]),
+        lambda: curve_fit(model, t, y, p0=p0),
+        args.repeats,
+    )
     print(f"one fit, {N} samples (median of {args.repeats}):")
     print(f"  aerodb fit_planar           {1e3 * t_ours:9.1f} ms")
     print(f"  scipy curve_fit             {1e3 * t_peer:9.1f} ms")
@@ -97,8 +103,8 @@ def main() -> None:
         for row in ys:  # the peer has no batch mode: one curve_fit per resample
             curve_fit(model, tau, row, p0=ours.theta)
 
-    tb_ours = median_time(ours_boot, args.boot_repeats) - t_ours
-    tb_peer = median_time(peer_boot, args.boot_repeats)
+    tb_ours, tb_peer = median_times(ours_boot, peer_boot, args.boot_repeats)
+    tb_ours -= t_ours  # the bootstrap alone
     print(f"bootstrap, {args.n_boot} refits of {N} samples (median of {args.boot_repeats}):")
     print(f"  aerodb (vectorised refits)  {tb_ours:9.2f} s")
     print(f"  scipy curve_fit loop        {tb_peer:9.2f} s")

@@ -55,8 +55,9 @@ def main() -> None:
     # pyvista spheres have outward normals; our convention is into the body
     faces = faces[:, ::-1]
     offsets = np.arange(0, 3 * len(faces) + 1, 3)
-    surface = Surface.from_polygons(mesh.points, (offsets, faces.reshape(-1)), p,
-                                    pressure_location="point")
+    surface = Surface.from_polygons(
+        mesh.points, (offsets, faces.reshape(-1)), p, pressure_location="point"
+    )
     vtk_mesh = surface.to_pyvista()
     print(f"surface: {surface.n_faces:,} triangles, {surface.n_points:,} points, point pressure")
 
@@ -65,8 +66,13 @@ def main() -> None:
 
     def vtk_prepare():
         cell = vtk_mesh.point_data_to_cell_data(pass_point_data=False)
-        n = cell.compute_normals(cell_normals=True, point_normals=False, split_vertices=False,
-                                 consistent_normals=False, auto_orient_normals=False)
+        n = cell.compute_normals(
+            cell_normals=True,
+            point_normals=False,
+            split_vertices=False,
+            consistent_normals=False,
+            auto_orient_normals=False,
+        )
         n.cell_data["pn"] = n.cell_data["p"][:, None] * n.cell_data["Normals"]
         return n
 

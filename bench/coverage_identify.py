@@ -79,8 +79,9 @@ def main() -> None:
                 hits[c] += np.abs(est - truth) <= 1.96 * np.sqrt(np.diag(cov)[:2])
             if args.bootstrap:
                 for c in ("block", "sieve"):
-                    bf = fit_planar(t, y, t_start_s=0.0, t_end_s=t[-1], n_bootstrap=200,
-                                    rng=k, bootstrap_kind=c)
+                    bf = fit_planar(
+                        t, y, t_start_s=0.0, t_end_s=t[-1], n_bootstrap=200, rng=k, bootstrap_kind=c
+                    )
                     lo, hi = np.percentile(bf.bootstrap[:, :2], [2.5, 97.5], axis=0)
                     hits[c] += (lo <= truth) & (truth <= hi)
         row = "".join(f"{h[0] / args.trials:>8.3f}/{h[1] / args.trials:.3f}" for h in hits.values())

@@ -1,9 +1,11 @@
 """Read the identification's inputs from a case file (``case.toml``).
 
 Only the ``[model]`` keys ``d_m``, ``iy_kg_m2`` and optional ``area_m2``, and
-the ``[flow]`` table (through :meth:`cfd_postproc.flow.FreeStream.from_mapping`)
-are read; the rest of the case file belongs to the workflow and is not
-validated here.
+the free stream (through :meth:`cfd_postproc.flow.FreeStream.from_mapping`)
+are read: ``[miro] flow`` when the case has it (the free stream the MiRo
+tests are reduced with, which may differ from the CFD's; see
+:mod:`aerodb.workflow.studycase`), else ``[flow]``.  The rest of the case file
+belongs to the workflow and is not validated here.
 """
 
 from __future__ import annotations
@@ -40,10 +42,19 @@ def read_case(path: str | PathLike[str]) -> tuple[FreeStream, ModelReference]:
     except tomllib.TOMLDecodeError as exc:
         msg = f"{path}: not valid TOML: {exc}"
         raise ConfigError(msg) from exc
-    for table in ("model", "flow"):
-        if not isinstance(doc.get(table), dict):
-            msg = f"{path}: missing table [{table}]"
-            raise ConfigError(msg)
+    miro = doc.get("miro")
+    miro_flow = miro.get("flow") if isinstance(miro, dict) else None
+    flow_table, where = (
+        (miro_flow, f"{path} [miro] flow")
+        if miro_flow is not None
+        else (doc.get("flow"), f"{path} [flow]")
+    )
+    if not isinstance(doc.get("model"), dict):
+        msg = f"{path}: missing table [model]"
+        raise ConfigError(msg)
+    if not isinstance(flow_table, dict):
+        msg = f"{path}: missing table [flow]" if miro_flow is None else f"{where} must be a table"
+        raise ConfigError(msg)
     model = doc["model"]
     values = {}
     for key in ("d_m", "iy_kg_m2", "area_m2"):
@@ -63,7 +74,7 @@ def read_case(path: str | PathLike[str]) -> tuple[FreeStream, ModelReference]:
         msg = f"{path} [model]: {exc}"
         raise ConfigError(msg) from exc
     try:
-        flow = FreeStream.from_mapping(doc["flow"], where=f"{path} [flow]")
+        flow = FreeStream.from_mapping(flow_table, where=where)
     except CaseFileError as exc:
         raise ConfigError(str(exc)) from exc
     return flow, ref

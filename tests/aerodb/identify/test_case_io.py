@@ -63,3 +63,13 @@ def test_bad_case_files(tmp_path, edit, match):
 def test_missing_case_file(tmp_path):
     with pytest.raises(ConfigError, match="no such case file"):
         read_case(tmp_path / "nope.toml")
+
+
+def test_miro_flow_overrides_the_cfd_flow(tmp_path):
+    path = tmp_path / "case.toml"
+    path.write_text(CASE + "\n[miro]\nflow = { mach = 2.0, p0_pa = 4.1e5, t0_k = 298.0 }\n")
+    flow, _ = read_case(path)
+    assert flow.basis == "stagnation" and flow.p0 == pytest.approx(4.1e5)
+    path.write_text(CASE + "\n[miro]\nflow = { mach = 2.0 }\n")
+    with pytest.raises(ConfigError, match=r"\[miro\] flow: give either p_pa"):
+        read_case(path)

@@ -148,8 +148,9 @@ def test_epicyclic_model_and_exact_relation(tables):
 def test_plot_svg_and_bad_suffix(tables, tmp_path):
     runner = CliRunner()
     svg = tmp_path / "fig.svg"
-    res = runner.invoke(cli, ["identify", tables[0], *PAPER, "--bootstrap", "0", "--plot",
-                              str(svg)])
+    res = runner.invoke(
+        cli, ["identify", tables[0], *PAPER, "--bootstrap", "0", "--plot", str(svg)]
+    )
     assert res.exit_code == 0, res.output
     text = svg.read_text()
     assert "<svg" in text and "angle of attack" in text and "time t [s]" in text

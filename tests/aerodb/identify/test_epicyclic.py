@@ -108,3 +108,26 @@ def test_epicyclic_needs_beta(paper_flow, paper_ref):
         identify(rec, paper_flow, paper_ref, model="epicyclic")
     with pytest.raises(IdentificationError, match="unknown model"):
         identify(rec, paper_flow, paper_ref, model="tricyclic")
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("phi", [0.0, 0.8])
+def test_epicyclic_intervals_cover_the_truth(phi):
+    """150 trials of the slow-roll motion: 95 % intervals of λ, ω of both arms cover 90–98 %."""
+    from .conftest import coloured
+
+    fs = 5000
+    t = np.arange(int(0.4 * fs)) / fs
+    truth = np.array([-9.0, 2 * np.pi * 31.0, -13.0, -2 * np.pi * 28.5])
+    k1 = np.deg2rad(1.2) * np.exp(0.4j)
+    k2 = np.deg2rad(0.8) * np.exp(-1.1j)
+    clean = _two_arm(t, *truth, k1, k2)
+    rng = np.random.default_rng(5)
+    hits = np.zeros(4)
+    n = 150
+    for _ in range(n):
+        noise = coloured(rng, t.size, phi) + 1j * coloured(rng, t.size, phi)
+        xi = clean + np.deg2rad(0.05) * noise
+        fit = fit_epicyclic(t, xi.imag, xi.real, t_start_s=0.0, t_end_s=t[-1])
+        hits += np.abs(fit.theta[:4] - truth) <= 1.96 * np.sqrt(np.diag(fit.cov)[:4])
+    assert np.all((0.90 <= hits / n) & (hits / n <= 0.98)), hits / n

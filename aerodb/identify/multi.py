@@ -35,7 +35,24 @@ __all__ = ["joint_fit", "pool", "table2"]
 
 
 def pool(results: Sequence[IdentificationResult]) -> dict[str, Pooled]:
-    """Pooled estimate of every quantity over the tests."""
+    """Pool every quantity over the tests (mean, scatter, 95 % interval of the mean).
+
+    Parameters
+    ----------
+    results : sequence of IdentificationResult
+        Per-test results.
+
+    Returns
+    -------
+    dict of str to Pooled
+        One entry per :data:`~.result.QUANTITIES`.  With one test the test's own
+        σ and interval are passed through (no scatter can be estimated).
+
+    Raises
+    ------
+    IdentificationError
+        No results.
+    """
     if not results:
         msg = "no test results to pool"
         raise IdentificationError(msg)

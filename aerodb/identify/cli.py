@@ -50,7 +50,8 @@ def _conditions(
 def _fmt(e: Any, digits: int) -> str:
     if e is None or e.value is None or not math.isfinite(e.value):
         return "-"
-    return f"{e.value:.{digits}f} ± {1.96 * e.sigma:.{digits}f}"
+    half = 0.5 * (e.ci95[1] - e.ci95[0])  # the 95 % half-width (Student t when pooled)
+    return f"{e.value:.{digits}f} ± {half:.{digits}f}"
 
 
 def _text_table(results: list, pooled: dict, joint: Any) -> str:
@@ -93,7 +94,11 @@ def _text_table(results: list, pooled: dict, joint: Any) -> str:
         if joint is not None:
             lines.append(line("joint fit", joint.estimates))
             lines.extend(f"  note: {n}" for n in joint.notes)
-    lines.append("± is the 95 % interval (coloured-residual corrected); cm_q is " + CM_Q_MEANING)
+    lines.append(
+        "± is the 95 % interval: per test and joint from the covariance corrected for coloured "
+        "residuals, pooled from the between-test scatter (Student t)"
+    )
+    lines.append("Cmq+Cmα̇ is " + CM_Q_MEANING)
     return "\n".join(lines)
 
 

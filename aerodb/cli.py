@@ -37,6 +37,8 @@ COMMANDS: dict[str, str] = {
     "run": "aerodb.workflow.cli:run_cmd",
     # stereo pipeline (aerodb.stereo)
     "stereo": "aerodb.stereo.cli:stereo",
+    # identification (aerodb.identify)
+    "identify": "aerodb.identify.cli:identify_command",
 }
 
 DEFAULT_DB = "aerodb.sqlite"

@@ -31,7 +31,7 @@ def _fail(exc: Exception) -> None:
 
 @click.group()
 def stereo() -> None:
-    """Stereo pipeline of the MiRo rig: calibration, triangulation, synthetic rigs.
+    """Stereo pipeline of the MiRo rig: calibration, triangulation, tracking, synthetic rigs.
 
     \b
     Example:
@@ -616,5 +616,257 @@ def synth_recording_cmd(recipe, out, workers) -> None:
                             ]
                         )
         click.echo(f"wrote {o}")
+    except AerodbError as exc:
+        _fail(exc)
+
+
+# --------------------------------------------------------------------- track
+def _frame_range(value: str | None) -> tuple[int | None, int | None] | None:
+    if value is None:
+        return None
+    parts = value.split(":")
+    try:
+        if len(parts) != 2:
+            raise ValueError
+        a = int(parts[0]) if parts[0].strip() else None
+        b = int(parts[1]) if parts[1].strip() else None
+    except ValueError:
+        raise click.BadParameter(f"{value!r}: expected A:B (pair frames A <= f < B)") from None
+    return a, b
+
+
+def _vector(value: str | None, name: str) -> np.ndarray | None:
+    if value is None:
+        return None
+    try:
+        v = np.array([float(x) for x in value.split(",")])
+    except ValueError:
+        raise click.BadParameter(f"{name} {value!r}: expected X,Y,Z") from None
+    if v.shape != (3,):
+        raise click.BadParameter(f"{name} {value!r}: expected three numbers X,Y,Z")
+    return v
+
+
+@stereo.command("track")
+@click.option(
+    "--calib",
+    "calib_path",
+    type=click.Path(exists=True, dir_okay=False),
+    required=True,
+    help="Calibration JSON (the first two cameras, in the order of --cam1, --cam2).",
+)
+@click.option(
+    "--layout",
+    "layout_path",
+    type=click.Path(exists=True, dir_okay=False),
+    required=True,
+    help="Marker layout TOML (body axes, metres).",
+)
+@click.option("--cam1", required=True, help="Camera-1 recording (.cih/.cihx/.mraw, TIFF, folder).")
+@click.option("--cam2", required=True, help="Camera-2 recording.")
+@click.option(
+    "--offset",
+    type=int,
+    default=0,
+    show_default=True,
+    help="Camera-2 frame index minus camera-1 index of the same instant.",
+)
+@click.option("--frames", "frames", default=None, help="Pair frames A:B to track (A <= f < B).")
+@click.option(
+    "--workers", type=click.IntRange(1), default=None, help="Processes (default: all cores)."
+)
+@click.option(
+    "--chunk",
+    "chunk",
+    type=click.IntRange(10),
+    default=None,
+    help="Frames per chunk (default: about two chunks per worker, at most 2000).",
+)
+@click.option(
+    "--flow",
+    "flow",
+    default=None,
+    help="Free-stream direction X,Y,Z in calibration axes (with --up).",
+)
+@click.option("--up", "up", default=None, help="Upward vertical X,Y,Z in calibration axes.")
+@click.option(
+    "--tare",
+    "tare",
+    default=None,
+    help="Pair frames A:B with the model locked at zero attitude: defines the "
+    "tunnel axes (instead of --flow/--up).",
+)
+@click.option(
+    "--marker-radius-px",
+    type=float,
+    default=None,
+    help="Marker radius seen face on [px] (default: from the layout's size_m).",
+)
+@click.option(
+    "--max-view-angle",
+    type=click.FloatRange(1, 89),
+    default=None,
+    help="Largest angle between a marker's normal and a camera [deg] (default 55).",
+)
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False),
+    required=True,
+    help="Attitude table to write (.parquet or .csv).",
+)
+@click.option(
+    "--markers-out",
+    type=click.Path(dir_okay=False),
+    default=None,
+    help="Also write the per-marker table (.parquet or .csv): image positions, quality, flags.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print a summary as JSON.")
+def track_cmd(
+    calib_path,
+    layout_path,
+    cam1,
+    cam2,
+    offset,
+    frames,
+    workers,
+    chunk,
+    flow,
+    up,
+    tare,
+    marker_radius_px,
+    max_view_angle,
+    out,
+    markers_out,
+    as_json,
+) -> None:
+    """Track the markers of two recordings and write the attitude per frame.
+
+    Detection (dots: 2-D Gaussian fit; Secchi markers: X-junctions), tracking
+    in small windows, stereo correspondence, triangulation (Eq 11 / optimal),
+    rigid-body fit of the layout, Euler angles, α and β.  Columns: frame, t_s,
+    roll/pitch/yaw_deg, x/y/z_m (centre in tunnel axes), alpha/beta_deg,
+    r11…r33, rms_m, n_markers, flags (aerodb.stereo.pose.PoseFlag bits 0-7,
+    aerodb.stereo.track.TrackFlag bits 8-15).  Tunnel axes: the calibration's
+    axes unless --flow/--up or --tare give them.
+
+    \b
+    Example:
+      aerodb stereo track --calib calib.json --layout markers.toml \\
+        --cam1 run/cam1.cihx --cam2 run/cam2.cihx --frames 0:4000 --out attitude.parquet
+    """
+    from .attitude_io import write_attitude
+    from .calibfile import load_calibration
+    from .layout import read_layout
+    from .pipeline import marker_table, track
+    from .pose import PoseFit, TunnelFrame, attitude_table, table_rotations
+    from .recording import RecordingPair, open_recording
+    from .track import TrackerConfig
+
+    rng_frames = _frame_range(frames)
+    rng_tare = _frame_range(tare)
+    v_flow, v_up = _vector(flow, "--flow"), _vector(up, "--up")
+    if (v_flow is None) != (v_up is None):
+        raise click.UsageError("--flow and --up go together")
+    if rng_tare is not None and v_flow is not None:
+        raise click.UsageError("give either --flow/--up or --tare, not both")
+    try:
+        calib = load_calibration(calib_path)
+        if len(calib.cameras) < 2:
+            raise ConfigError(f"{calib_path}: needs two cameras, has {len(calib.cameras)}")
+        layout = read_layout(layout_path)
+        pair = RecordingPair(open_recording(cam1), open_recording(cam2), offset)
+        n = len(pair)
+        a, b = 0, n
+        if rng_frames is not None:
+            a = 0 if rng_frames[0] is None else rng_frames[0]
+            b = n if rng_frames[1] is None else rng_frames[1]
+        kw: dict[str, Any] = {}
+        if marker_radius_px is not None:
+            kw["marker_radius_px"] = marker_radius_px
+        if max_view_angle is not None:
+            kw["max_view_angle_deg"] = max_view_angle
+            kw["lost_view_angle_deg"] = min(45.0, max_view_angle)
+        config = TrackerConfig(**kw)
+        tunnel = None
+        if v_flow is not None:
+            tunnel = TunnelFrame.from_flow(v_flow, v_up)
+        with click.progressbar(length=b - a, label="tracking", file=sys.stderr) as bar:
+            done = [0]
+
+            def tick(k: int, total: int) -> None:
+                bar.update(k - done[0])
+                done[0] = k
+
+            res = track(
+                pair,
+                calib,
+                layout,
+                frames=(a, b),
+                config=config,
+                workers=workers,
+                chunk_frames=chunk,
+                progress=tick,
+                tunnel=tunnel,
+                keep_markers=markers_out is not None,
+            )
+        table = res.table
+        if rng_tare is not None:
+            ta = 0 if rng_tare[0] is None else rng_tare[0]
+            tb = n if rng_tare[1] is None else rng_tare[1]
+            sel = (table["frame"] >= ta) & (table["frame"] < tb)
+            if not sel.any():
+                raise ConfigError(f"--tare {tare}: no tracked frame in that range")
+            rot = table_rotations(table)
+            cen = table[["x_m", "y_m", "z_m"]].to_numpy()
+            fitw = PoseFit(
+                rot,
+                cen,
+                table["rms_m"].to_numpy(),
+                table["n_markers"].to_numpy(),
+                table["flags"].to_numpy(),
+                np.zeros((len(table), 0)),
+                np.zeros((len(table), 0), bool),
+            )
+            tun = TunnelFrame.from_reference_pose(fitw, np.nonzero(sel.to_numpy())[0])
+            attrs = dict(table.attrs)
+            table = attitude_table(
+                fitw, t_s=table["t_s"].to_numpy(), frame=table["frame"].to_numpy(), tunnel=tun
+            )
+            table.attrs.update(attrs)
+        meta = {
+            "calibration": str(Path(calib_path).resolve()),
+            "layout_file": str(Path(layout_path).resolve()),
+            "frames": [a, b],
+        }
+        write_attitude(table, out, metadata=meta)
+        if markers_out is not None and res.markers is not None:
+            mt = marker_table(res.markers)
+            mp = Path(markers_out)
+            mp.parent.mkdir(parents=True, exist_ok=True)
+            if mp.suffix.lower() in (".parquet", ".pq"):
+                mt.to_parquet(mp, index=False)
+            else:
+                mt.to_csv(mp, index=False, float_format="%.9g")
+        valid = int(res.stats["valid_frames"])
+        summary = {
+            "frames": [a, b],
+            "valid_frames": valid,
+            "flagged_frames": int((table["flags"] >= 256).sum()),
+            "median_markers": float(np.median(table["n_markers"])) if len(table) else 0.0,
+            "median_rms_m": float(np.nanmedian(table["rms_m"])) if valid else None,
+            "chunks": res.stats["chunks"],
+            "wall_s": round(res.stats["wall_s"], 3),
+            "pairs_per_s": round((b - a) / res.stats["wall_s"], 1),
+            "out": str(Path(out)),
+        }
+        if as_json:
+            click.echo(json.dumps(summary))
+        else:
+            click.echo(
+                f"tracked {b - a} frame pairs ({valid} with a pose, median "
+                f"{summary['median_markers']:.0f} markers) in {summary['wall_s']} s → {out}"
+            )
+        if valid == 0:
+            raise SystemExit(1)
     except AerodbError as exc:
         _fail(exc)

@@ -75,7 +75,7 @@ __all__ = [
 
 MarkerKind = Literal["dot", "secchi"]
 
-_N_CIRCLE = 32  # samples on the circle of the X-junction test
+_N_CIRCLE = 16  # samples on the circle of the X-junction test
 
 
 @dataclass(frozen=True)
@@ -126,9 +126,14 @@ class DetectorConfig:
         return max(1.0, 0.22 * self.marker_radius_px)
 
     @property
+    def secchi_drift(self) -> float:
+        """Farthest [px] a Secchi corner may lie from where its refinement starts."""
+        return max(3.0, 1.2 * self.hw)
+
+    @property
     def secchi_half(self) -> int:
-        """Half side [px] of a Secchi tracking window: room for the refinement to move."""
-        return int(np.ceil(3.0 * self.hw)) + 4
+        """Half side [px] of a Secchi window: the weights' reach (2.5 scales) plus the drift."""
+        return int(np.ceil(2.5 * self.hw + self.secchi_drift)) + 1
 
     @property
     def dot_half(self) -> int:
@@ -211,30 +216,52 @@ def extract_windows(
     return win, inside
 
 
-def _mosaic_sample(win: NDArray, u: NDArray, v: NDArray) -> NDArray:
-    """Bilinear samples of window k at local (u, v) (K, ...) via the vertical mosaic."""
-    k, s, _ = win.shape
-    mosaic = win.reshape(k * s, s)
-    off = (np.arange(k) * s).reshape((k,) + (1,) * (u.ndim - 1))
-    vv = np.clip(v, 0, s - 1) + off
-    coords = np.stack([vv.ravel(), np.clip(u, 0, s - 1).ravel()])
-    return ndimage.map_coordinates(mosaic, coords, order=1, mode="nearest").reshape(u.shape)
+_THETA = np.arange(_N_CIRCLE) * (2 * np.pi / _N_CIRCLE)
+_E1 = np.exp(-1j * _THETA) * (2.0 / _N_CIRCLE)
+_E2 = np.exp(-2j * _THETA) * (2.0 / _N_CIRCLE)
 
 
 def _circle_harmonics(win: NDArray, q: NDArray, radius: NDArray) -> tuple[NDArray, NDArray]:
     """Amplitudes of the 1st and 2nd angular harmonics of the intensity on circles (K,)."""
-    th = np.arange(_N_CIRCLE) * (2 * np.pi / _N_CIRCLE)
-    rad = np.broadcast_to(np.asarray(radius, float), (len(q),))[:, None]
-    u = q[:, 0, None] + rad * np.cos(th)
-    v = q[:, 1, None] + rad * np.sin(th)
-    f = _mosaic_sample(win, u, v)
-    c1 = np.abs(f @ np.exp(-1j * th)) * (2.0 / _N_CIRCLE)
-    c2 = np.abs(f @ np.exp(-2j * th)) * (2.0 / _N_CIRCLE)
-    return c1, c2
+    k, s, _ = win.shape
+    rad = np.broadcast_to(np.asarray(radius, float), (k,))[:, None]
+    u = np.clip(q[:, 0, None] + rad * np.cos(_THETA), 0, s - 1.001)
+    v = np.clip(q[:, 1, None] + rad * np.sin(_THETA), 0, s - 1.001)
+    u0, v0 = np.floor(u).astype(np.int64), np.floor(v).astype(np.int64)
+    fu, fv = u - u0, v - v0
+    flat = win.reshape(-1)
+    base = (np.arange(k) * (s * s))[:, None] + v0 * s + u0
+    f = (1 - fv) * ((1 - fu) * flat.take(base) + fu * flat.take(base + 1)) + fv * (
+        (1 - fu) * flat.take(base + s) + fu * flat.take(base + s + 1)
+    )
+    return np.abs(f @ _E1), np.abs(f @ _E2)
+
+
+_CORNER_BATCH = 64  # windows per batch of the corner refinement (temporaries stay in cache)
 
 
 def _forstner(
     win: NDArray, q0: NDArray, scale: NDArray, max_shift: NDArray, iterations: int = 12
+) -> tuple[NDArray, NDArray, NDArray]:
+    """:func:`_forstner_batch` over batches of windows."""
+    k = len(win)
+    scale = np.broadcast_to(np.asarray(scale, float), (k,))
+    max_shift = np.broadcast_to(np.asarray(max_shift, float), (k,))
+    parts = [
+        _forstner_batch(
+            win[i : i + _CORNER_BATCH],
+            q0[i : i + _CORNER_BATCH],
+            scale[i : i + _CORNER_BATCH],
+            max_shift[i : i + _CORNER_BATCH],
+            iterations,
+        )
+        for i in range(0, k, _CORNER_BATCH)
+    ]
+    return tuple(np.concatenate(v) for v in zip(*parts, strict=True))  # type: ignore[return-value]
+
+
+def _forstner_batch(
+    win: NDArray, q0: NDArray, scale: NDArray, max_shift: NDArray, iterations: int
 ) -> tuple[NDArray, NDArray, NDArray]:
     """Gradient-orthogonality corners on the pixel grid with smooth Gaussian weights.
 
@@ -251,42 +278,54 @@ def _forstner(
     is degenerate), the corner residual [px] and a convergence flag.
     """
     k, s, _ = win.shape
-    w64 = win.astype(float)
-    gy, gx = np.gradient(w64, axis=(1, 2))
-    idx = np.arange(s, dtype=float)
+    # float32 images and sums (relative precision 1e-7 of sums of ~10³ terms: a few
+    # 1e-5 px in q), the 2 × 2 solve in float64
+    gy, gx = np.gradient(np.asarray(win, np.float32), axis=(1, 2))
+    idx = np.arange(s, dtype=np.float32)
     gxx, gxy, gyy = gx * gx, gx * gy, gy * gy
     jx = idx[None, None, :]  # column (u) of each pixel
     iy = idx[None, :, None]  # row (v)
-    bxm = gxx * jx + gxy * iy
-    bym = gxy * jx + gyy * iy
+    # the five weighted sums of the normal equations, stacked: (K, 5, S, S)
+    M = np.stack([gxx, gxy, gyy, gxx * jx + gxy * iy, gxy * jx + gyy * iy], axis=1)
     q = q0.astype(float).copy()
     sc = np.broadcast_to(np.asarray(scale, float), (k,))[:, None]
     ok = np.ones(k, bool)
     conv = np.zeros(k, bool)
-    for _ in range(iterations):
-        wx = np.exp(-(((idx[None] - q[:, 0, None]) / sc) ** 2))  # (K, S) over columns
+    prev = np.zeros(k)
+    for _ in range(iterations):  # all windows each time: cheaper than copying the active ones
+        wx = np.exp(-(((idx[None] - q[:, 0, None]) / sc) ** 2)).astype(np.float32)  # (K, S)
         wy = np.exp(-(((idx[None] - q[:, 1, None]) / sc) ** 2))  # over rows
-        a, b, c, bx, by = (np.einsum("ki,kij,kj->k", wy, m, wx) for m in (gxx, gxy, gyy, bxm, bym))
+        t = np.matmul(M, wx[:, None, :, None])[..., 0]  # (K, 5, S): sum over columns
+        a, b, c, bx, by = np.einsum("kms,ks->mk", t.astype(float), wy)
         det = a * c - b * b
         good = det > 1e-12 * (a + c) ** 2 + 1e-30
         with np.errstate(invalid="ignore", divide="ignore"):
             qn = np.stack([(c * bx - b * by) / det, (a * by - b * bx) / det], axis=1)
-        qn = np.where(good[:, None] & np.isfinite(qn), qn, q)
-        ok &= good
-        step = np.hypot(*(qn - q).T)
-        q = qn
-        conv = step < 1e-4
+        upd = ~conv & good & np.all(np.isfinite(qn), axis=1)
+        ok &= good | conv
+        d = qn - q
+        step = np.where(upd, np.hypot(*d.T), 0.0)
+        # the fixed-point iteration converges linearly (ratio ~0.2): extrapolate its
+        # geometric series with the ratio of the last two steps (Aitken-like)
+        with np.errstate(invalid="ignore", divide="ignore"):
+            ratio = np.clip(step / prev, 0.0, 0.6)
+        boost = np.where(np.isfinite(ratio) & (prev > 0), 1.0 / (1.0 - ratio), 1.0)
+        q = np.where(upd[:, None], q + boost[:, None] * d, q)
+        prev = step
+        conv |= (step < 2e-4) | ~good
         if conv.all():
             break
     ok &= np.hypot(*(q - q0).T) <= max_shift
     # residual: weighted RMS distance from q of each pixel's edge line
-    wx = np.exp(-(((idx[None] - q[:, 0, None]) / sc) ** 2))
-    wy = np.exp(-(((idx[None] - q[:, 1, None]) / sc) ** 2))
+    wx = np.exp(-(((idx[None] - q[:, 0, None]) / sc) ** 2)).astype(np.float32)
+    wy = np.exp(-(((idx[None] - q[:, 1, None]) / sc) ** 2)).astype(np.float32)
     wgt = wy[:, :, None] * wx[:, None, :]
-    proj = gx * (jx - q[:, 0, None, None]) + gy * (iy - q[:, 1, None, None])
+    qf = q.astype(np.float32)
+    proj = gx * (jx - qf[:, 0, None, None]) + gy * (iy - qf[:, 1, None, None])
     with np.errstate(invalid="ignore", divide="ignore"):
         resid = np.sqrt(
-            np.sum(wgt * proj * proj, axis=(1, 2)) / np.sum(wgt * (gxx + gyy), axis=(1, 2))
+            np.sum(wgt * proj * proj, axis=(1, 2), dtype=float)
+            / np.sum(wgt * (gxx + gyy), axis=(1, 2), dtype=float)
         )
     return np.where(ok[:, None], q, np.nan), resid, ok & conv
 
@@ -308,7 +347,7 @@ def refine_secchi_windows(
     Parameters
     ----------
     windows : (K, S, S) ndarray
-        With ``S ≥ 2·(3·hw + 1) + 1``: the weights reach 3 scales.
+        With ``S ≥ 2·(2.5·hw + drift) + 1``: the weights reach 2.5 scales.
     q0 : (K, 2) array_like of float
         Starting ``(u, v)`` in each window's own coordinates [px].
     config : DetectorConfig
@@ -316,7 +355,7 @@ def refine_secchi_windows(
         Weight scale per window (default ``config.hw``): smaller for a marker
         seen obliquely, whose foreshortened rim comes closer.
     max_shift : float or (K,) array_like, optional
-        Farthest the corner may lie from ``q0`` [px] (default ``2·hw``).
+        Farthest the corner may lie from ``q0`` [px] (default ``config.secchi_drift``).
 
     Returns
     -------
@@ -330,11 +369,11 @@ def refine_secchi_windows(
         return _empty((0,))
     hw = np.broadcast_to(np.asarray(config.hw if half_window is None else half_window, float), (k,))
     if max_shift is None:
-        shift = 2.0 * hw
+        shift = np.full(k, config.secchi_drift)
     else:
         shift = np.broadcast_to(np.asarray(max_shift, float), (k,))
     ref, resid, ok = _forstner(win, q0, hw, shift)
-    margin = (2.0 * hw)[:, None]
+    margin = (2.5 * hw)[:, None]  # the weights must not reach past the window
     ok &= np.all((ref >= margin) & (ref <= s - 1 - margin), axis=1)
     q = np.where(ok[:, None], ref, 0.5 * (s - 1))
     radius = np.maximum(2.0, np.minimum(2.0 * hw, 0.6 * config.marker_radius_px))

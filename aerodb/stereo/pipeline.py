@@ -241,6 +241,8 @@ def track(
         "failed_starts": int(sum(c.stats.get("failed_starts", 0) for c in chunks)),
         "blocks": int(sum(c.stats.get("blocks", 0) for c in chunks)),
         "windows": int(sum(c.stats.get("windows", 0) for c in chunks)),
+        "start_s": float(sum(c.stats.get("start_s", 0.0) for c in chunks)),
+        "track_s": float(sum(c.stats.get("track_s", 0.0) for c in chunks)),
         "valid_frames": int(np.isfinite(cat["rotation"][:, 0, 0]).sum()),
         "wall_s": time.perf_counter() - t0,
     }

@@ -84,6 +84,8 @@ bit    name                      meaning
 from __future__ import annotations
 
 import enum
+import functools
+import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field, replace
 from typing import Literal
@@ -156,8 +158,8 @@ class TrackerConfig:
         Largest reprojection residual of a stereo pair [px].
     gate_px : float, optional
         Tracking gate: largest distance between a detection and its
-        prediction [px] (default: 0.8 × the Secchi half-window, or 0.3 ×
-        the dot radius).
+        prediction [px] (default: 0.9 × the drift a Secchi window allows,
+        or 0.3 × the dot radius).
     acquire_px : float
         Gate of a detection against its pose projection when a marker is
         (re)acquired [px].
@@ -259,7 +261,9 @@ class ChunkTrack:
     flags : (F,) ndarray of int64
         :class:`~aerodb.stereo.pose.PoseFlag` | :class:`TrackFlag` bits.
     stats : dict
-        Counts: starts, blocks, detections.
+        Counts (starts, failed starts, blocks, windows) and the time spent
+        starting (``start_s``: full-frame detection and pose search) and
+        tracking (``track_s``) [s].
     """
 
     frame: NDArray
@@ -305,6 +309,7 @@ class _Frames:
 
 
 # ---------------------------------------------------------------- prediction
+@functools.lru_cache(maxsize=512)
 def _extrapolation_weights(n: int, horizon: int) -> NDArray:
     """Weights (horizon, n): value at τ = 1 … horizon from samples at τ = −n+1 … 0.
 
@@ -346,9 +351,8 @@ class _Tracker:
         r_px = config.marker_radius_px or marker_radius_px(self.cams, layout)
         base = config.detector or DetectorConfig()
         self.det_cfg = replace(base, marker_radius_px=float(r_px))
-        hw = self.det_cfg.hw
         self.gate = {
-            "secchi": config.gate_px or max(1.5, 0.8 * hw),
+            "secchi": config.gate_px or 0.9 * self.det_cfg.secchi_drift,
             "dot": config.gate_px or max(1.5, 0.3 * self.det_cfg.marker_radius_px),
         }
         self.kinds = np.asarray(layout.kinds)
@@ -375,12 +379,16 @@ class _Tracker:
         self.normals = np.asarray(normals, float)
         self.cos_max = np.cos(np.radians(config.max_view_angle_deg))
         self.cos_lost = np.cos(np.radians(config.lost_view_angle_deg))
-        self.weights = {
-            m: _extrapolation_weights(m, config.max_block) for m in range(1, config.history + 1)
-        }
         self.frames = _Frames(pair, start, stop)
         self.h, self.w = pair.frame_shape
-        self.stats = {"starts": 0, "failed_starts": 0, "blocks": 0, "windows": 0}
+        self.stats = {
+            "starts": 0,
+            "failed_starts": 0,
+            "blocks": 0,
+            "windows": 0,
+            "start_s": 0.0,
+            "track_s": 0.0,
+        }
         self.last_error: str | None = None
 
     # ------------------------------------------------------------ helpers
@@ -428,17 +436,23 @@ class _Tracker:
         return R_p, c_p
 
     def _predict_image(self, k: int, b: int) -> NDArray:
-        """Image-space extrapolation (b, N, 2, 2) of tracked markers (NaN if not tracked)."""
+        """Image-space extrapolation (b, N, 2, 2) of tracked markers (NaN if not tracked).
+
+        The fit spans ``max(history, 2·b)`` frames (at most 64), or the marker's
+        run of detections if shorter: a longer block needs a longer base, or
+        the noise of the last positions is amplified by the extrapolation.
+        """
         out = np.full((b, self.N, 2, 2), np.nan)
-        run = np.minimum(self.run, self.cfg.history)
-        for m in range(1, self.cfg.history + 1):
-            sel = run == m
-            if not sel.any() or k - m < 0:
+        span = min(64, max(self.cfg.history, 2 * b))
+        run = np.minimum(self.run, span)
+        for m in np.unique(run[run > 0]):
+            m = int(m)
+            if k - m < 0:
                 continue
-            W = self.weights[m][:b]  # (b, m)
-            hist = self.uv[k - m : k]  # (m, N, 2, 2)
-            pred = np.einsum("bm,mnci->bnci", W, hist)
-            out[:, sel] = pred[:, sel]
+            sel = run == m
+            W = _extrapolation_weights(m, b)  # (b, m)
+            hist = self.uv[k - m : k][:, sel]  # (m, S, 2)
+            out[:, sel] = np.einsum("bm,msi->bsi", W, hist)
         return out
 
     # --------------------------------------------------------------- start
@@ -613,7 +627,10 @@ class _Tracker:
         retry = 1
         while k < self.F:
             if need_start:
-                if self.initialise(k):
+                t0 = time.perf_counter()
+                started = self.initialise(k)
+                self.stats["start_s"] += time.perf_counter() - t0
+                if started:
                     need_start, retry = False, 1
                     k += 1
                     b = 1
@@ -626,7 +643,9 @@ class _Tracker:
                     retry = min(2 * retry, 64)
                 continue
             b = min(b, self.F - k, self.cfg.max_block)
+            t0 = time.perf_counter()
             n_ok, err = self.block(k, b)
+            self.stats["track_s"] += time.perf_counter() - t0
             if n_ok == 0:  # no pose to predict from
                 need_start = True
                 continue

@@ -53,3 +53,44 @@ def cube_picks(small_rig, cube):
 def rng() -> np.random.Generator:
     """A seeded generator (each test gets the same stream)."""
     return np.random.default_rng(20240506)
+
+
+# ------------------------------------------------ synthetic MiRo recordings (tracking)
+import concurrent.futures as _cf  # noqa: E402
+
+from aerodb.stereo.recipe import SyntheticRecipe, render_recipe  # noqa: E402
+
+#: a short paper-like test: 2°, 29.7 Hz, A = −11 1/s, roll drift, 2000 fps, 1024 × 256
+SHORT_RECIPE = dict(duration_s=0.06, t_perturbation_s=0.0, phase_deg=30.0, seed=3)
+
+
+def _render(tmp_path_factory, name: str, **kw):
+    recipe = SyntheticRecipe.from_mapping({**SHORT_RECIPE, **kw}, where=f"fixture {name}")
+    with _cf.ThreadPoolExecutor(2) as ex:
+        return render_recipe(recipe, tmp_path_factory.mktemp(name), executor=ex)
+
+
+@pytest.fixture(scope="session")
+def secchi_rec(tmp_path_factory):
+    """120 frame pairs of the paper-like oscillation with Secchi markers."""
+    return _render(tmp_path_factory, "secchi", markers="secchi")
+
+
+@pytest.fixture(scope="session")
+def dot_rec(tmp_path_factory):
+    """The same motion and noise with hand-painted dots."""
+    return _render(tmp_path_factory, "dot", markers="dot")
+
+
+@pytest.fixture(scope="session")
+def occluded_rec(tmp_path_factory):
+    """Secchi markers; the window is moved down so that the upper markers leave it as the
+    model pitches, and an object hides one marker from camera 1 in frames 40-80."""
+    return _render(
+        tmp_path_factory,
+        "occluded",
+        markers="secchi",
+        roi_origin_px=[0, 430],
+        occluders=[{"camera": 1, "box_px": [615, 95, 662, 145], "t_s": [0.02, 0.04]}],
+        label="occlusion test",
+    )

@@ -161,6 +161,13 @@ class SyntheticRecipe:
     occluders: tuple[Occluder, ...] = field(default_factory=tuple)
 
     def __post_init__(self) -> None:
+        if self.roi_origin_px is None:  # centred on the sensor
+            w, h = self.image_size_px
+            object.__setattr__(self, "roi_origin_px", ((SENSOR_PX - w) // 2, (SENSOR_PX - h) // 2))
+        object.__setattr__(self, "image_size_px", tuple(int(v) for v in self.image_size_px))
+        object.__setattr__(self, "roi_origin_px", tuple(int(v) for v in self.roi_origin_px))
+        object.__setattr__(self, "stations_m", tuple(float(v) for v in self.stations_m))
+        object.__setattr__(self, "occluders", tuple(self.occluders))
         _check_recipe(self, "SyntheticRecipe")
 
     # ------------------------------------------------------------ mapping
@@ -216,10 +223,8 @@ class SyntheticRecipe:
     @property
     def roi_origin(self) -> tuple[int, int]:
         """Top-left pixel ``(u, v)`` of the region of interest on the sensor."""
-        if self.roi_origin_px is not None:
-            return int(self.roi_origin_px[0]), int(self.roi_origin_px[1])
-        w, h = self.image_size_px
-        return (SENSOR_PX - w) // 2, (SENSOR_PX - h) // 2
+        assert self.roi_origin_px is not None
+        return int(self.roi_origin_px[0]), int(self.roi_origin_px[1])
 
     @property
     def n_frames(self) -> int:

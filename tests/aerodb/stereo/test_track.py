@@ -185,6 +185,52 @@ def test_frame_range_and_offset(secchi_rec, secchi_track):
 
 
 @pytest.mark.slow
+def test_accuracy_on_ray_traced_frames(tmp_path):
+    """The peer renderer: frames of the same test ray-traced (synth.render_recording, exact
+    geometry, supersampled) with noise, tracked as one-frame chunks: the RMS accuracy holds
+    (the centre error is 15–21 µm on these, most of it the curvature bias of the Secchi
+    junctions; see the README)."""
+    from aerodb.stereo.recipe import _body, recipe_cameras, recipe_layout
+    from aerodb.stereo.rotations import matrix_to_euler
+    from aerodb.stereo.synth import Sensor, render_recording
+    from tests.aerodb.stereo.conftest import SHORT_RECIPE
+
+    recipe = SyntheticRecipe(**SHORT_RECIPE)
+    cams = recipe_cameras(recipe)
+    layout = recipe_layout(recipe, cams)
+    motion = recipe_motion(recipe)
+    idx = [0, 45, 90]
+    with cf.ProcessPoolExecutor(2) as ex:
+        frames = render_recording(
+            cams,
+            _body(recipe),
+            Markers.from_layout(layout),
+            motion["R"][idx],
+            motion["centre_m"][idx],
+            Sensor(bits=12),
+            seed=1,
+            executor=ex,
+        )
+    for k in range(2):
+        write_mraw(
+            tmp_path / f"cam{k + 1}",
+            frames[k],
+            bit_depth=16,
+            fps=recipe.fps,
+            effective_bit_depth=12,
+        )
+    pair = RecordingPair(
+        open_recording(tmp_path / "cam1.cihx"), open_recording(tmp_path / "cam2.cihx")
+    )
+    table = track(pair, cams, layout, chunk_frames=1, executor=cf.ThreadPoolExecutor(2)).table
+    yaw, pitch, _ = matrix_to_euler(motion["R"][idx])
+    assert np.sqrt(np.mean((table["pitch_deg"] - np.degrees(pitch)) ** 2)) < 0.02
+    assert np.sqrt(np.mean((table["yaw_deg"] - np.degrees(yaw)) ** 2)) < 0.02
+    err = table[["x_m", "y_m", "z_m"]].to_numpy() - motion["centre_m"][idx]
+    assert np.sqrt(np.mean(np.sum(err**2, axis=1))) < 0.02e-3
+
+
+@pytest.mark.slow
 def test_dask_client(secchi_rec, secchi_track):
     """A dask.distributed Client is accepted (through its concurrent.futures executor)."""
     distributed = pytest.importorskip("distributed")

@@ -15,7 +15,7 @@ from aerodb.db.store import open_db
 from aerodb.errors import ConfigError, WorkflowError
 from aerodb.workflow.run import run_study
 
-from ...cfd_postproc.synthetic import L, X_CG, _exact, write_synthetic_case
+from ...cfd_postproc.synthetic import X_CG, _exact, write_synthetic_case
 
 REFERENCE = """
 [table]

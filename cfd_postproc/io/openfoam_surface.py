@@ -236,8 +236,11 @@ def _vtk_surface(files, names, field, conv, meta, tval, where) -> Surface:
     fmt = "openfoam-surface"
     src = SourceInfo(files[0] if len(files) == 1 else Path(files[0]).parent, fmt, tval,
                      "OpenFOAM", meta)
+    # OpenFOAM's wallShearStress is (-Sf/|Sf|) & Reff: the wall's traction on the fluid,
+    # so the stress on the wall is its negative (and kinematic when p is)
     return surface_from_blocks(
-        blocks, source=src, pressure_field=field, factor=conv.factor, pressure_kind=conv.kind
+        blocks, source=src, pressure_field=field, factor=conv.factor, pressure_kind=conv.kind,
+        shear_field="wallShearStress", shear_factor=-conv.factor,
     )
 
 

@@ -131,6 +131,7 @@ def surface_from_blocks(
     pressure_offset: float = 0.0,
     patches: Sequence[str] | None = None,
     shear_field: str | None = None,
+    shear_factor: float = 1.0,
 ) -> Surface:
     """One :class:`Surface` from named VTK datasets (same names are merged into one patch).
 
@@ -149,7 +150,11 @@ def surface_from_blocks(
     patches : sequence of str, optional
         Keep only these names (unknown names raise).
     shear_field : str, optional
-        Cell array (3 components) with the wall shear stress [Pa].
+        Cell array (3 components) with the wall shear stress.
+    shear_factor : float
+        Multiply it by this to get the stress the fluid exerts on the wall [Pa]
+        (−1 for OpenFOAM's ``wallShearStress``, the wall's traction on the fluid;
+        times ρ∞ for kinematic fields).
     """
     where = source.describe()
     blocks = [(n, b) for n, b in blocks if b is not None and b.n_cells > 0]
@@ -183,7 +188,8 @@ def surface_from_blocks(
                 "a scalar pressure was expected"
             )
         if shear_field is not None and shear_field in mesh.cell_data:
-            shear_all.append(np.asarray(mesh.cell_data[shear_field], dtype=np.float64)[cell_index])
+            shear_all.append(shear_factor * np.asarray(mesh.cell_data[shear_field],
+                                                       dtype=np.float64)[cell_index])
         pts_all.append(pts)
         conn_all.append(conn + n_pts)
         off_all.append(off[1:] + n_conn)

@@ -194,3 +194,19 @@ def test_vtk_bad_inputs(tiny, tmp_path):
     d.mkdir()
     with pytest.raises(FormatError, match="no vtk/vtp surface files"):
         read_surfaces(d)
+
+
+def test_wall_shear_stress_is_the_negative_of_openfoams_field(tmp_path):
+    """OpenFOAM writes wallShearStress = (-Sf/|Sf|) & Reff, the wall's traction on the fluid;
+    the Surface holds the stress on the wall, so the reader negates it (and the viscous force
+    then equals the forces FO's Sf & devRhoReff)."""
+    import pyvista as pv
+
+    mesh = pv.Plane(i_resolution=3, j_resolution=2).triangulate()
+    tau = np.tile([-4.0, 0.5, 0.0], (mesh.n_cells, 1))  # opposes a flow along +x
+    mesh.cell_data["p"] = np.full(mesh.n_cells, 1.0e5)
+    mesh.cell_data["wallShearStress"] = tau
+    path = tmp_path / "walls.vtk"
+    mesh.save(path, binary=False)
+    s = read_surface(path, format="openfoam-surface")
+    np.testing.assert_allclose(s.wall_shear, -tau, rtol=1e-6)

@@ -175,6 +175,16 @@ def _detect_file(p: Path) -> str | None:
             return "cgns"
     if b"ADF Database" in head[:64] or name.endswith(".cgns"):
         return "cgns"
+    if name.endswith((".cas", ".dat")) and head.lstrip().startswith(b"("):
+        # legacy Fluent case/data (Scheme-like sections): VTK's vtkFLUENTReader
+        # reads their cell zones only, never the boundary faces a wall
+        # integration needs, so there is no reader to give them to
+        raise UnsupportedFormatError(
+            f"{p}: a legacy Fluent .cas/.dat file: VTK reads only its cell zones, not the "
+            "wall face zones; write the case and data in CFF format (.cas.h5 + .dat.h5, "
+            "Fluent 2020 R1 and later), or export the walls (File > Export > Solution Data: "
+            "ASCII with x/y/z-face-area, CGNS or EnSight)"
+        )
     text = head.decode("latin-1")
     lines = [ln.strip() for ln in text.splitlines() if ln.strip()]
     first = lines[0] if lines else ""

@@ -50,3 +50,13 @@ def test_unknown_and_wrong_kind(samples_dir, tmp_path):
         detect_format(empty)
     with pytest.raises(FileNotFoundError):
         read_forces(tmp_path / "nothing")
+
+
+def test_legacy_fluent_case_gets_a_clear_refusal(tmp_path):
+    from cfd_postproc.errors import UnsupportedFormatError
+    from cfd_postproc.io import read_surface
+
+    cas = tmp_path / "old.cas"
+    cas.write_text('(0 "fluent6.3.26")\n(2 3)\n(10 (0 1 2e8 0))\n')
+    with pytest.raises(UnsupportedFormatError, match=r"legacy Fluent.*\.cas\.h5"):
+        read_surface(cas)

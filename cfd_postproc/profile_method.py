@@ -364,6 +364,12 @@ def _merged(p: Profile) -> Profile:
     """Sorted, with samples at the same station averaged (cut surfaces repeat stations)."""
     s = p.sorted()
     x, inverse = np.unique(s.x, return_inverse=True)
+    if x.size < 2:
+        msg = (
+            f"{p.source.describe()}: {p.side} profile {p.label!r} has a single axial station "
+            f"({x[0]:.6g} m): a line across the axis, not along the wall"
+        )
+        raise ProfileError(msg)
     cnt = np.bincount(inverse)
     pr = np.bincount(inverse, weights=s.absolute_pressure()) / cnt
     rad = None if s.radius is None else np.bincount(inverse, weights=s.radius) / cnt
@@ -389,25 +395,50 @@ def estimate_from_profiles(
     Every label (patch) with an upper and a lower axial profile becomes a
     :class:`Strip` (``inner`` for ``cavity_patches``); every radial (base)
     profile becomes a :class:`Disc` facing aft over the radii it covers (an
-    annulus when it does not reach the axis).  ``excluded_patches`` (fins,
-    sting: not bodies of revolution) are left out; see :func:`compare_methods`.
-    Parts are keyed by patch, discs as ``"<patch> (disc)"``.
+    annulus when it does not reach the axis).  The outer radius of a disc is
+    capped by the radius of the outer wall at its station (of the nearest wall
+    strip, at its end nearest the disc, when no strip reaches it: the plane
+    through the vertical fins has no afterbody profile between them): the base
+    patch of a finned body also holds the fins' trailing-edge faces, which reach
+    past the body and are not part of the disc of revolution.  ``excluded_patches``
+    (fins, sting: not bodies of revolution) are left out; see
+    :func:`compare_methods`.  Parts are keyed by patch, discs as
+    ``"<patch> (disc)"``.
     """
+    axes = axes or BodyAxes()
+    aft = -axes.nose
+    nose = np.asarray(nose_m, float)
     labels = dict.fromkeys(p.label for p in profiles if p.label not in excluded_patches)
     strips: list[Strip] = []
-    discs: list[Disc] = []
+    disc_profiles: list[tuple[str, Profile]] = []
     for label in labels:
         mine = [p for p in profiles if p.label == label]
         sides = {p.side for p in mine}
         if {"upper", "lower"} <= sides:
             strips.append(strip_from_profiles(mine, label, inner=label in cavity_patches))
-        for p in mine:
-            if p.side != "base":
-                continue
-            rho = np.abs(p.x)
-            r_out = float(rho.max())
-            r_in = float(rho.min()) if rho.min() > 0.02 * r_out else 0.0
-            discs.append(Disc(r_in, r_out, profile=p, label=f"{label} (disc)"))
+        disc_profiles += [(label, p) for p in mine if p.side == "base"]
+    discs: list[Disc] = []
+    for label, p in disc_profiles:
+        rho = np.abs(p.x)
+        r_out = float(rho.max())
+        if p.points is not None:
+            station = float(np.mean((p.points - nose) @ aft))
+            outer = [s for s in strips if not s.inner]
+            if outer:
+                # the wall strip nearest the disc's station (the plane through the fins
+                # may leave the afterbody between them without a profile): its radius there
+                def gap(s: Strip, station: float = station) -> float:
+                    lo = min(s.upper.x[0], s.lower.x[0])
+                    hi = max(s.upper.x[-1], s.lower.x[-1])
+                    return max(lo - station, station - hi, 0.0)
+
+                near = min(outer, key=gap)
+                lo = min(near.upper.x[0], near.lower.x[0])
+                hi = max(near.upper.x[-1], near.lower.x[-1])
+                at = float(np.clip(station, lo, hi))
+                r_out = min(r_out, float(_radius_function(near)(np.array([at]))[0]))
+        r_in = float(rho.min()) if rho.min() > 0.02 * r_out else 0.0
+        discs.append(Disc(r_in, r_out, profile=p, label=f"{label} (disc)", x_m=None))
     if not strips and not discs:
         msg = "no upper/lower or base profiles to apply the profile method to"
         raise ProfileError(msg)

@@ -34,6 +34,7 @@ from .integrate import triangulate
 from .surface import Profile, SourceInfo, Surface
 
 __all__ = [
+    "classify_exported",
     "inclination_plane_profiles",
     "normalised",
     "split_upper_lower",
@@ -228,6 +229,39 @@ def split_upper_lower(
             profile.pressure_offset, profile.source,
         ))
     return parts[0], parts[1]
+
+
+def classify_exported(
+    profile: Profile,
+    *,
+    axes: BodyAxes | None = None,
+    nose_m: ArrayLike = (0.0, 0.0, 0.0),
+    roll_rad: float = 0.0,
+) -> list[Profile]:
+    """An exported wall line located on the body: upper/lower axial profiles, or a base line.
+
+    A line whose points span the axis direction less than a tenth of their
+    spread across it runs across a disc (base, cavity bottom): it becomes one
+    radial ``base`` profile (signed radius along the rolled ``up``).  Any other
+    line is split into its upper and lower generators (a line on one side only
+    gives that side).  Lines without point coordinates are returned unchanged.
+    """
+    axes = axes or BodyAxes()
+    if profile.points is None:
+        return [profile]
+    rel = profile.points - np.asarray(nose_m, float)
+    aft, up, _normal = _plane_frame(axes, roll_rad)
+    axial, vert = rel @ aft, rel @ up
+    if np.ptp(axial) < 0.1 * np.ptp(vert):
+        radius = np.linalg.norm(rel - np.outer(axial, aft), axis=1)
+        return [Profile(vert, profile.pressure, "base", profile.label, "radial",
+                        profile.points, radius, profile.pressure_kind,
+                        profile.pressure_offset, profile.source).sorted()]
+    sides = [("upper", vert >= 0.0), ("lower", vert < 0.0)]
+    if all(keep.sum() >= 2 for _, keep in sides):
+        return list(split_upper_lower(profile, axes=axes, nose_m=nose_m, roll_rad=roll_rad))
+    side = "upper" if (vert >= 0).sum() >= (vert < 0).sum() else "lower"
+    return [to_axial(profile, axes=axes, nose_m=nose_m).with_side(side)]
 
 
 def normalised(profile: Profile, free_stream: FreeStream, d_m: float) -> pd.DataFrame:

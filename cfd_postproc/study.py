@@ -34,10 +34,10 @@ from ._frozen import FrozenDict
 from .case import CfdCase, CfdConfiguration, CfdRun
 from .cavity import CavityMetric, cavity_metric, compare_configurations
 from .coefficients import BodyCoefficients, SweepResult, body_coefficients, fit_sweep
-from .errors import CaseFileError, ProfileError
+from .errors import CaseFileError, InsufficientDataError, ProfileError
 from .integrate import IntegrationResult, integrate_pressure
 from .profile_method import ProfileCoefficients, compare_methods, estimate_from_profiles
-from .profiles import inclination_plane_profiles, split_upper_lower
+from .profiles import classify_exported, inclination_plane_profiles
 from .surface import Profile
 
 __all__ = [
@@ -81,7 +81,10 @@ class RunAnalysis:
     patch_coefficients : Mapping[str, BodyCoefficients]
         Per-patch coefficients about the centre of gravity.
     profiles : tuple of Profile
-        Inclination-plane profiles (cut from the surface, or exported ones).
+        Inclination-plane profiles cut from the surface, labelled by patch.
+    exported_profiles : tuple of Profile
+        The run's exported line samples, located on the body
+        (:func:`~cfd_postproc.profiles.classify_exported`), labelled by set.
     inputs : Mapping[str, str]
         Input file → SHA-256.
     profile_estimate : ProfileCoefficients or None
@@ -101,6 +104,7 @@ class RunAnalysis:
     patch_coefficients: Mapping[str, BodyCoefficients]
     profiles: tuple[Profile, ...]
     inputs: Mapping[str, str]
+    exported_profiles: tuple[Profile, ...] = ()
     profile_estimate: ProfileCoefficients | None = None
     profile_estimate_base: ProfileCoefficients | None = None
     profile_note: str = ""
@@ -274,28 +278,26 @@ def _analyse_run(case: CfdCase, cfg: CfdConfiguration, run: CfdRun) -> RunAnalys
         profiles.extend(inclination_plane_profiles(
             surface, axes=model.axes, nose_m=model.nose_m, roll_rad=roll,
         ))
+    exported: list[Profile] = []
     for path in run.profiles:
         inputs[str(path)] = file_sha256(path)
         for prof in io.read_profiles(path):
-            if prof.points is not None and prof.side == "unknown":
-                try:
-                    profiles.extend(split_upper_lower(prof, axes=model.axes,
-                                                      nose_m=model.nose_m, roll_rad=roll))
-                    continue
-                except ProfileError:
-                    pass
-            profiles.append(prof)
+            exported.extend(classify_exported(prof, axes=model.axes, nose_m=model.nose_m,
+                                              roll_rad=roll))
+    # the profile method uses the surface's own cut (labelled by patch) when there is one;
+    # exported lines (labelled by set) only otherwise, so nothing is counted twice
     estimate = estimate_base = None
     note = ""
     try:
         kw = dict(q_pa=case.flow.q, axes=model.axes, nose_m=model.nose_m, p_ref=p_ref,
                   cavity_patches=cfg.cavity_patches, excluded_patches=cfg.fin_patches)
-        estimate = estimate_from_profiles(profiles, reference=model.reference, **kw)
-        estimate_base = estimate_from_profiles(profiles, reference=base_ref, **kw)
-    except ProfileError as exc:
+        source = profiles or exported
+        estimate = estimate_from_profiles(source, reference=model.reference, **kw)
+        estimate_base = estimate_from_profiles(source, reference=base_ref, **kw)
+    except (ProfileError, InsufficientDataError) as exc:
         note = str(exc)
     return RunAnalysis(run, res, coef, coef_base, FrozenDict(per_patch), tuple(profiles),
-                       FrozenDict(inputs), estimate, estimate_base, note)
+                       FrozenDict(inputs), tuple(exported), estimate, estimate_base, note)
 
 
 def _cavity_metric(case: CfdCase, cfg: CfdConfiguration, ra: RunAnalysis) -> CavityMetric | None:

@@ -258,3 +258,21 @@ def test_estimate_and_comparison_per_patch_with_a_fin_left_out():
     assert table.loc["nose", "CN_profile"] == pytest.approx(per["nose"].cn, rel=2e-2)
     assert table.loc["total", "CN_surface"] == pytest.approx(
         body_coefficients(res.total, q_pa=Q, reference=REF, axes=AXES).cn)
+
+
+def test_disc_is_capped_at_the_wall_radius():
+    from cfd_postproc.profile_method import estimate_from_profiles
+
+    # a cylinder stretch ending 1 d before the base, and a base line that runs out along a
+    # fin to twice the body radius: the disc of revolution is the body's, radius R
+    x = np.linspace(0.1, 0.2, 6)
+    up = Profile(x, np.full(6, P_INF), "upper", "body", "axial", radius=np.full(6, R),
+                 points=np.column_stack([x, 0 * x, np.full(6, R)]))
+    lo = Profile(x, np.full(6, P_INF), "lower", "body", "axial", radius=np.full(6, R),
+                 points=np.column_stack([x, 0 * x, np.full(6, -R)]))
+    eta = np.linspace(-2 * R, 2 * R, 41)
+    base = Profile(eta, np.full(41, P_INF - 1e4), "base", "base", "radial",
+                   points=np.column_stack([np.full(41, L), 0 * eta, eta]))
+    est = estimate_from_profiles([up, lo, base], q_pa=Q, reference=REF, axes=AXES, p_ref=P_INF)
+    s = math.pi * D * D / 4
+    assert est.parts["base (disc)"][0] == pytest.approx(math.pi * R**2 * 1e4 / (Q * s), rel=1e-9)

@@ -118,3 +118,22 @@ def test_normalised_profile_columns():
     np.testing.assert_allclose(df["x_over_d"], [0, 1])
     np.testing.assert_allclose(df["p_over_pinf"], [1, 1 + fs.q / P0])
     np.testing.assert_allclose(df["cp"], [0, 1])
+
+
+def test_exported_lines_are_located_on_the_body():
+    from cfd_postproc.profiles import classify_exported
+
+    z = np.linspace(-R, R, 21)
+    base_line = Profile(np.arange(21.0), 4e4 + 1e5 * z, label="base", coordinate="distance",
+                        points=np.column_stack([np.full(21, L), 0 * z, z]))
+    (b,) = classify_exported(base_line, axes=_axes())
+    assert b.side == "base" and b.coordinate == "radial"
+    np.testing.assert_allclose(b.x, z)
+    x = np.linspace(0.06, 0.2, 8)
+    upper_only = Profile(np.arange(8.0), np.ones(8), label="upper", coordinate="distance",
+                         points=np.column_stack([x, 0 * x, np.full(8, R)]))
+    (u,) = classify_exported(upper_only, axes=_axes())
+    assert u.side == "upper" and u.coordinate == "axial"
+    np.testing.assert_allclose(u.x, x)
+    bare = Profile(x, np.ones(8))
+    assert classify_exported(bare) == [bare]

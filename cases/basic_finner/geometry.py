@@ -73,10 +73,12 @@ RUN_CONTROL = {
     "max_time": 1.2e-3,
     "window": 8.0e-5,
     "tolerance": 1.0e-3,
+    "check_interval": 4.0e-5,
 }
 """Run length and stop criterion of a run from scratch (flow times in s; see foam_case)."""
 
-RESTART_CONTROL = {"min_time": 2.0e-4, "max_time": 6.0e-4, "window": 8.0e-5, "tolerance": 1.0e-3}
+RESTART_CONTROL = {"min_time": 2.0e-4, "max_time": 6.0e-4, "window": 8.0e-5, "tolerance": 1.0e-3,
+                   "check_interval": 4.0e-5}
 """The same for a restart at another angle of attack (times counted from the restart)."""
 
 

@@ -90,8 +90,10 @@ RUN_CONTROL = {
     "max_time": 1.6e-3,
     "window": 1.0e-4,
     "tolerance": 1.0e-3,
+    "check_interval": 5.0e-5,
 }
 """Run length and stop criterion of a run from scratch (flow times in s; see foam_case)."""
 
-RESTART_CONTROL = {"min_time": 2.5e-4, "max_time": 8.0e-4, "window": 1.0e-4, "tolerance": 1.0e-3}
+RESTART_CONTROL = {"min_time": 2.5e-4, "max_time": 8.0e-4, "window": 1.0e-4, "tolerance": 1.0e-3,
+                   "check_interval": 5.0e-5}
 """The same for a restart at another angle of attack (times counted from the restart)."""

@@ -16,9 +16,10 @@ Patches of the mesh (physical groups, names used by OpenFOAM and the bundled
 data): ``nose`` (flat tip and ogive/cone), ``body`` (cylinder), ``fins`` (all
 faces of the four fins), ``base`` (everything in the base plane facing aft: the base
 disk, or the annulus around the cavity's aperture, and the fins' blunt trailing
-edges, which OpenCASCADE merges into the same planar face), ``cavity`` (cavity side wall and bottom), ``sting``
-(sting cylinder and its end face; not part of the model), ``farfield`` (inflow
-face and lateral cylinder, fixed free stream), ``outlet`` (the rear face).
+edges, which OpenCASCADE merges into the same planar face), ``cavity`` (cavity
+side wall and bottom), ``sting`` (sting cylinder and its end face; not part of the
+model), ``farfield`` (inflow face and lateral cylinder, fixed free stream),
+``outlet`` (the rear face).
 
 The mesh is unstructured (tetrahedra), sized by distance to the walls; see
 :class:`MeshSizes`.  gmsh's Python API from PyPI (OpenCASCADE kernel) is used;

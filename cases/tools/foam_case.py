@@ -34,8 +34,10 @@ The stop criterion is not a function object: v1912's ``runTimeControl``
 ``average`` condition compares each value with a running mean that starts at
 ``timeStart`` and does not wait for the window to fill, so it stops a slow drift
 far too early (seen here).  ``run_case.py`` watches ``coefficient.dat`` instead
-(:func:`settled`) and sets ``stopAt writeNow`` in ``controlDict`` when the
-criterion holds (``runTimeModifiable yes``), serial or parallel alike.
+(``run_case.settled``), evaluates the criterion at fixed checkpoints (the write
+times, ``RunControl.check_interval`` apart) and, at the first checkpoint where it
+holds, moves ``endTime`` to the next checkpoint (``runTimeModifiable yes``): the
+stop time then depends on the solution only, not on the machine's speed.
 """
 
 from __future__ import annotations
@@ -73,6 +75,11 @@ class RunControl:
     tolerance : float
         Absolute tolerance on the range (max - min) of Cd, Cl and CmPitch over
         the last ``window`` of flow time.
+    check_interval : float
+        Flow time [s] between checkpoints: the fields are written (and the stop
+        criterion evaluated) at start_time + k * check_interval exactly, and a
+        run stops one checkpoint after the first one at which the criterion
+        holds, so a rerun stops at the same time step whatever the machine's speed.
     """
 
     start_time: float
@@ -80,6 +87,7 @@ class RunControl:
     min_time: float
     window: float
     tolerance: float
+    check_interval: float = 5.0e-5
 
 
 def model_patches(body: FinnedBody) -> list[str]:
@@ -264,8 +272,8 @@ stopAt          endTime;
 endTime         {rc.end_time:.10g};
 deltaT          1e-08;
 writeControl    adjustable;
-writeInterval   {rc.end_time:.10g};
-purgeWrite      0;
+writeInterval   {rc.check_interval:.10g};
+purgeWrite      2;
 writeFormat     ascii;
 writePrecision  10;
 writeCompression off;

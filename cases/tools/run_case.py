@@ -176,6 +176,7 @@ def _run_control(geo: ModuleType, restart: bool, start: float) -> RunControl:
         min_time=start + rc["min_time"],
         window=rc["window"],
         tolerance=rc["tolerance"],
+        check_interval=rc.get("check_interval", 5.0e-5),
     )
 
 
@@ -289,38 +290,76 @@ def _read_coefficients(path: Path) -> tuple[list[str], np.ndarray]:
     return names, np.array(rows, dtype=float)
 
 
-def _set_stop_now(control_dict: Path) -> None:
+def _set_end_time(control_dict: Path, end_time: float) -> None:
     text = control_dict.read_text()
-    text, n = re.subn(r"^stopAt\s+\w+;", "stopAt          writeNow;", text, flags=re.M)
+    text, n = re.subn(r"^endTime\s+\S+;", f"endTime         {end_time:.10g};", text, flags=re.M)
     if n != 1:
-        msg = f"{control_dict}: no stopAt entry to change"
+        msg = f"{control_dict}: no endTime entry to change"
         raise SystemExit(msg)
     control_dict.write_text(text)
 
 
+def checkpoint_decision(t: np.ndarray, values: np.ndarray, rc: RunControl,
+                        first_unchecked: int) -> tuple[int, float | None]:
+    """Evaluate the stop criterion at the checkpoints the history has passed.
+
+    Checkpoint k is at ``rc.start_time + k * rc.check_interval``; only the rows up
+    to it are used, so the decision does not depend on when it is made.
+
+    Returns
+    -------
+    (int, float or None)
+        The next checkpoint index to evaluate and, once the criterion holds at a
+        checkpoint k, the time of checkpoint k + 1 (the new end time).
+    """
+    k = first_unchecked
+    while True:
+        tk = rc.start_time + k * rc.check_interval
+        if len(t) == 0 or t[-1] < tk * (1 - 1e-9) or tk > rc.end_time * (1 + 1e-12):
+            return k, None
+        upto = t <= tk * (1 + 1e-9)
+        if tk >= rc.min_time * (1 - 1e-9) and settled(
+            t[upto], values[upto], window=rc.window, tolerance=rc.tolerance, min_time=rc.min_time
+        ):
+            return k + 1, rc.start_time + (k + 1) * rc.check_interval
+        k += 1
+
+
 def _solve(cmd: list[str], case: Path, rc: RunControl, nice: int,
            poll_s: float = 10.0) -> dict[str, object]:
-    """Run the solver, watching coefficient.dat; stop it (writeNow) once settled."""
+    """Run the solver, watching coefficient.dat; end it one checkpoint after it settles."""
     if nice:
         cmd = ["nice", "-n", str(nice), *cmd]
     coeff = case / "postProcessing" / "forceCoeffs" / f"{rc.start_time:g}" / "coefficient.dat"
     log = case / "log.rhoCentralFoam"
     result: dict[str, object] = {"stopped_by": "end time cap", "settled_at_s": None}
+    k_next, decided = 1, False
     with log.open("w") as fh:
         proc = subprocess.Popen(cmd, cwd=case, stdout=fh, stderr=subprocess.STDOUT, env=_env())
         while proc.poll() is None:
             time.sleep(poll_s)
-            if result["settled_at_s"] is not None or not coeff.is_file():
+            if decided or not coeff.is_file():
                 continue
             names, rows = _read_coefficients(coeff)
             if len(rows) == 0:
                 continue
             cols = [names.index(c) for c in COEFFS]
-            if settled(rows[:, 0], rows[:, cols], window=rc.window, tolerance=rc.tolerance,
-                       min_time=rc.min_time):
-                _set_stop_now(case / "system" / "controlDict")
-                result = {"stopped_by": "coefficients settled (watcher set stopAt writeNow)",
-                          "settled_at_s": float(rows[-1, 0])}
+            k_next, stop_at = checkpoint_decision(rows[:, 0], rows[:, cols], rc, k_next)
+            if stop_at is None:
+                continue
+            decided = True
+            late = rows[-1, 0] >= stop_at * (1 - 1e-9)
+            if late:  # the solver outran the watcher: stop at the next checkpoint instead
+                stop_at = rc.start_time + (
+                    math.floor((rows[-1, 0] - rc.start_time) / rc.check_interval) + 1
+                ) * rc.check_interval
+            _set_end_time(case / "system" / "controlDict", stop_at)
+            result = {
+                "stopped_by": "coefficients settled (endTime moved to the next checkpoint)",
+                "settled_at_s": stop_at - rc.check_interval,
+                "end_time_s": stop_at,
+                "deterministic": not late,
+            }
     if proc.returncode != 0:
         tail = "".join(log.read_text(errors="replace").splitlines(True)[-25:])
         msg = f"{' '.join(cmd)} failed in {case} (exit {proc.returncode}):\n{tail}"
@@ -358,7 +397,9 @@ def summarise(case: Path, wall_s: float, n_procs: int, rc: RunControl) -> dict[s
         "stopped_by": stop["stopped_by"],
         "settled_at_s": stop["settled_at_s"],
         "stop_criterion": {
-            "rule": "max - min of each coefficient over the last window <= tolerance",
+            "rule": "max - min of each coefficient over the last window <= tolerance, "
+                    "checked at every checkpoint; stop one checkpoint later",
+            "check_interval_s": rc.check_interval,
             "fields": list(COEFFS),
             "tolerance_abs": rc.tolerance,
             "window_s": rc.window,
@@ -442,13 +483,16 @@ def cmd_bundle(args: argparse.Namespace) -> None:
 
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
-    ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
+    ap = argparse.ArgumentParser(description=__doc__,
+                                 formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
     for name in ("mesh", "run", "bundle"):
         p = sub.add_parser(name)
-        p.add_argument("--case", type=Path, required=True, help="the case folder (has geometry.py)")
+        p.add_argument("--case", type=Path, required=True,
+                       help="the case folder (has geometry.py)")
         p.add_argument("--variant", required=True)
-        p.add_argument("--work", type=Path, required=True, help="scratch folder for meshes and runs")
+        p.add_argument("--work", type=Path, required=True,
+                       help="scratch folder for meshes and runs")
         if name == "mesh":
             p.add_argument("--threads", type=int, default=1)
         if name in ("run", "bundle"):

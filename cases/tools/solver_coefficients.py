@@ -191,6 +191,25 @@ def _markdown(res: dict[str, dict[str, object]]) -> str:
     return "\n".join(rows)
 
 
+def runs_table(case_dir: Path) -> str:
+    """Markdown table of the bundled runs' ``log_summary.json`` (how each run went)."""
+    import json
+
+    rows = ["| run | cells | start (ms) | flow time (ms) | steps | wall (min) | processes "
+            "| stopped by | range of Cd / Cl / CmPitch over the last window |",
+            "|---|---|---|---|---|---|---|---|---|"]
+    for f in sorted((case_dir / "cfd").glob("*/aoa*/log_summary.json")):
+        s = json.loads(f.read_text())
+        rng = s["range_over_last_window"]
+        stop = "settled" if "settled" in s["stopped_by"] else s["stopped_by"]
+        rows.append(
+            f"| {f.parent.parent.name}/{f.parent.name} | {s['cells']} | "
+            f"{1e3 * s['start_time_s']:.3f} | {1e3 * s['flow_time_s']:.3f} | {s['time_steps']} | "
+            f"{s['wall_time_s'] / 60:.1f} | {s['n_procs']} | {stop} | "
+            f"{rng['Cd']:.1e} / {rng['Cl']:.1e} / {rng['CmPitch']:.1e} |")
+    return "\n".join(rows)
+
+
 def main(argv: list[str] | None = None) -> None:
     """Command-line entry point."""
     ap = argparse.ArgumentParser(description=__doc__,
@@ -204,6 +223,8 @@ def main(argv: list[str] | None = None) -> None:
     print(f"wrote {dest}", file=sys.stderr)
     if args.markdown:
         print(_markdown(res))
+        print()
+        print(runs_table(args.case))
 
 
 if __name__ == "__main__":

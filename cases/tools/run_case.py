@@ -244,13 +244,22 @@ def cmd_run(args: argparse.Namespace) -> None:
 COEFFS = ("Cd", "Cl", "CmPitch")
 
 
+def _time_mean(t: np.ndarray, v: np.ndarray) -> np.ndarray:
+    """Time average of the columns of ``v`` over the samples ``t`` (trapezoidal rule)."""
+    dt = np.diff(t)[:, None]
+    return (0.5 * (v[1:] + v[:-1]) * dt).sum(axis=0) / (t[-1] - t[0])
+
+
 def settled(t: np.ndarray, values: np.ndarray, *, window: float, tolerance: float,
             min_time: float) -> bool:
     """Whether force coefficients have settled.
 
-    True when the latest time is at least ``min_time`` and, over the last
-    ``window`` of flow time, every column of ``values`` varies by at most
-    ``tolerance`` (max - min, absolute), with at least 20 samples in the window.
+    True when the latest time is at least ``min_time`` and, for every column of
+    ``values``, the time average over the last ``window`` of flow time differs
+    from the average over the window before it by at most ``tolerance``
+    (absolute), each window holding at least 20 samples.  A steady drift
+    passes when it is slower than ``tolerance`` per ``window``; a periodic
+    oscillation (the cavity's) passes once its mean no longer moves.
 
     Parameters
     ----------
@@ -259,21 +268,22 @@ def settled(t: np.ndarray, values: np.ndarray, *, window: float, tolerance: floa
     values : (n, k) array
         Coefficients (Cd, Cl, CmPitch) at those times.
     window : float
-        Length of the window [s].
+        Length of each of the two windows [s].
     tolerance : float
-        Largest allowed range of each coefficient in the window.
+        Largest allowed change of each coefficient's window mean.
     min_time : float
         Earliest flow time [s] at which the run may stop.
     """
     t = np.asarray(t, float)
     values = np.asarray(values, float).reshape(len(t), -1)
-    if len(t) == 0 or t[-1] < min_time or t[-1] - t[0] < window:
+    if len(t) == 0 or t[-1] < min_time or t[-1] - t[0] < 2.0 * window:
         return False
-    win = t >= t[-1] - window
-    if win.sum() < 20:
+    last = t >= t[-1] - window
+    prev = (t >= t[-1] - 2.0 * window) & (t <= t[-1] - window)
+    if last.sum() < 20 or prev.sum() < 20:
         return False
-    span = values[win].max(axis=0) - values[win].min(axis=0)
-    return bool(np.all(span <= tolerance))
+    shift = _time_mean(t[last], values[last]) - _time_mean(t[prev], values[prev])
+    return bool(np.all(np.abs(shift) <= tolerance))
 
 
 def _read_coefficients(path: Path) -> tuple[list[str], np.ndarray]:
@@ -325,46 +335,80 @@ def checkpoint_decision(t: np.ndarray, values: np.ndarray, rc: RunControl,
         k += 1
 
 
-def _solve(cmd: list[str], case: Path, rc: RunControl, nice: int,
-           poll_s: float = 10.0) -> dict[str, object]:
-    """Run the solver, watching coefficient.dat; end it one checkpoint after it settles."""
-    if nice:
-        cmd = ["nice", "-n", str(nice), *cmd]
+def _watch(alive, case: Path, rc: RunControl, poll_s: float = 10.0) -> dict[str, object]:
+    """Watch coefficient.dat while ``alive()``; end the run one checkpoint after it settles."""
     coeff = case / "postProcessing" / "forceCoeffs" / f"{rc.start_time:g}" / "coefficient.dat"
-    log = case / "log.rhoCentralFoam"
     result: dict[str, object] = {"stopped_by": "end time cap", "settled_at_s": None}
     k_next, decided = 1, False
+    while alive():
+        time.sleep(poll_s)
+        if decided or not coeff.is_file():
+            continue
+        names, rows = _read_coefficients(coeff)
+        if len(rows) == 0:
+            continue
+        cols = [names.index(c) for c in COEFFS]
+        k_next, stop_at = checkpoint_decision(rows[:, 0], rows[:, cols], rc, k_next)
+        if stop_at is None:
+            continue
+        decided = True
+        late = rows[-1, 0] >= stop_at * (1 - 1e-9)
+        if late:  # the solver outran the watcher: stop at the next checkpoint instead
+            stop_at = rc.start_time + (
+                math.floor((rows[-1, 0] - rc.start_time) / rc.check_interval + 1e-6) + 1
+            ) * rc.check_interval
+        _set_end_time(case / "system" / "controlDict", stop_at)
+        result = {
+            "stopped_by": "coefficients settled (endTime moved to the next checkpoint)",
+            "settled_at_s": stop_at - rc.check_interval,
+            "end_time_s": stop_at,
+            "deterministic": not late,
+        }
+    return result
+
+
+def _solve(cmd: list[str], case: Path, rc: RunControl, nice: int) -> dict[str, object]:
+    """Run the solver under the watcher."""
+    if nice:
+        cmd = ["nice", "-n", str(nice), *cmd]
+    log = case / "log.rhoCentralFoam"
     with log.open("w") as fh:
         proc = subprocess.Popen(cmd, cwd=case, stdout=fh, stderr=subprocess.STDOUT, env=_env())
-        while proc.poll() is None:
-            time.sleep(poll_s)
-            if decided or not coeff.is_file():
-                continue
-            names, rows = _read_coefficients(coeff)
-            if len(rows) == 0:
-                continue
-            cols = [names.index(c) for c in COEFFS]
-            k_next, stop_at = checkpoint_decision(rows[:, 0], rows[:, cols], rc, k_next)
-            if stop_at is None:
-                continue
-            decided = True
-            late = rows[-1, 0] >= stop_at * (1 - 1e-9)
-            if late:  # the solver outran the watcher: stop at the next checkpoint instead
-                stop_at = rc.start_time + (
-                    math.floor((rows[-1, 0] - rc.start_time) / rc.check_interval) + 1
-                ) * rc.check_interval
-            _set_end_time(case / "system" / "controlDict", stop_at)
-            result = {
-                "stopped_by": "coefficients settled (endTime moved to the next checkpoint)",
-                "settled_at_s": stop_at - rc.check_interval,
-                "end_time_s": stop_at,
-                "deterministic": not late,
-            }
+        result = _watch(lambda: proc.poll() is None, case, rc)
     if proc.returncode != 0:
         tail = "".join(log.read_text(errors="replace").splitlines(True)[-25:])
         msg = f"{' '.join(cmd)} failed in {case} (exit {proc.returncode}):\n{tail}"
         raise SystemExit(msg)
     return result
+
+
+def cmd_watch(args: argparse.Namespace) -> None:
+    """Attach the watcher to a solver already running in a run directory (by pid).
+
+    For a run whose own watcher had to be replaced: the stop decision is the
+    same function of the coefficient history, so the run ends as if watched
+    from the start (``deterministic`` is false if a checkpoint had already
+    been passed).  Then post-processes and summarises like ``run``.
+    """
+    geo = _load_geometry(args.case)
+    case = args.work / args.variant / _alpha_name(args.alpha)
+    restart = (case / "restart.json").is_file()
+    start = json.loads((case / "restart.json").read_text())["time"] if restart else 0.0
+    rc = _run_control(geo, restart, start)
+
+    def alive() -> bool:
+        return Path(f"/proc/{args.pid}").exists()
+
+    stop = _watch(alive, case, rc)
+    (case / "stop.json").write_text(json.dumps(stop, indent=2))
+    if args.np > 1:
+        _sh(["reconstructPar", "-latestTime"], case, case / "log.reconstructPar", args.nice)
+    _sh(["rhoCentralFoam", "-postProcess", "-latestTime"], case, case / "log.postProcess",
+        args.nice)
+    clock = re.findall(r"ClockTime = (\S+) s", (case / "log.rhoCentralFoam").read_text())
+    summary = summarise(case, float(clock[-1]) if clock else float("nan"), args.np, rc)
+    (case / "log_summary.json").write_text(json.dumps(summary, indent=2))
+    print(json.dumps(summary, indent=2))
 
 
 # ------------------------------------------------------------------------- summary
@@ -381,8 +425,11 @@ def summarise(case: Path, wall_s: float, n_procs: int, rc: RunControl) -> dict[s
     t = rows[:, 0]
     last = rows[-1]
     win = t >= t[-1] - rc.window
-    drift = {n: float(rows[win, i].max() - rows[win, i].min()) for i, n in enumerate(names)
-             if n in ("Cd", "Cl", "CmPitch")}
+    prev = (t >= t[-1] - 2 * rc.window) & (t <= t[-1] - rc.window)
+    cols = [names.index(c) for c in COEFFS]
+    drift = {c: float(np.ptp(rows[win, k])) for c, k in zip(COEFFS, cols, strict=True)}
+    mean_last = _time_mean(t[win], rows[win][:, cols])
+    mean_prev = _time_mean(t[prev], rows[prev][:, cols]) if prev.sum() > 1 else mean_last * np.nan
     return {
         "solver": "rhoCentralFoam (OpenFOAM v1912, Debian)",
         "n_procs": n_procs,
@@ -396,9 +443,11 @@ def summarise(case: Path, wall_s: float, n_procs: int, rc: RunControl) -> dict[s
         "solver_clock_time_s": float(clock[-1]) if clock else None,
         "stopped_by": stop["stopped_by"],
         "settled_at_s": stop["settled_at_s"],
+        "stop_time_deterministic": stop.get("deterministic", False),
         "stop_criterion": {
-            "rule": "max - min of each coefficient over the last window <= tolerance, "
-                    "checked at every checkpoint; stop one checkpoint later",
+            "rule": "|mean over the last window - mean over the window before| <= tolerance "
+                    "for each coefficient, checked at every checkpoint; stop one checkpoint "
+                    "later",
             "check_interval_s": rc.check_interval,
             "fields": list(COEFFS),
             "tolerance_abs": rc.tolerance,
@@ -408,6 +457,9 @@ def summarise(case: Path, wall_s: float, n_procs: int, rc: RunControl) -> dict[s
         },
         "final": {n: float(last[i]) for i, n in enumerate(names) if n in ("Cd", "Cl", "CmPitch")},
         "range_over_last_window": drift,
+        "mean_over_last_window": dict(zip(COEFFS, map(float, mean_last), strict=True)),
+        "mean_shift_last_two_windows": dict(
+            zip(COEFFS, map(float, mean_last - mean_prev), strict=True)),
     }
 
 
@@ -473,7 +525,11 @@ def cmd_bundle(args: argparse.Namespace) -> None:
     for fo in ("surfacesRaw", "sets"):
         for f in sorted((pp / fo / tname).iterdir()):
             _gz(f, out / fo / tname / f.name)
-    shutil.copy(case / "log_summary.json", dest / "log_summary.json")
+    summary = json.loads((case / "log_summary.json").read_text())
+    if (case / "stop.json").is_file():
+        stop = json.loads((case / "stop.json").read_text())
+        summary["stop_time_deterministic"] = stop.get("deterministic", False)
+    (dest / "log_summary.json").write_text(json.dumps(summary, indent=2) + "\n")
     (dest / "checkMesh.txt").write_text(_checkmesh_summary(case / "log.checkMesh"))
     if (case / "restart.json").is_file():
         shutil.copy(case / "restart.json", dest / "restart.json")
@@ -486,7 +542,7 @@ def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     sub = ap.add_subparsers(dest="cmd", required=True)
-    for name in ("mesh", "run", "bundle"):
+    for name in ("mesh", "run", "bundle", "watch"):
         p = sub.add_parser(name)
         p.add_argument("--case", type=Path, required=True,
                        help="the case folder (has geometry.py)")
@@ -495,8 +551,12 @@ def main(argv: list[str] | None = None) -> None:
                        help="scratch folder for meshes and runs")
         if name == "mesh":
             p.add_argument("--threads", type=int, default=1)
-        if name in ("run", "bundle"):
+        if name in ("run", "bundle", "watch"):
             p.add_argument("--alpha", type=float, required=True, help="angle of attack [deg]")
+        if name == "watch":
+            p.add_argument("--pid", type=int, required=True, help="the running solver's pid")
+            p.add_argument("--np", type=int, default=1)
+            p.add_argument("--nice", type=int, default=10)
         if name == "run":
             p.add_argument("--np", type=int, default=1, help="MPI processes (1 = serial)")
             p.add_argument("--restart-from", type=Path, default=None)
@@ -509,7 +569,7 @@ def main(argv: list[str] | None = None) -> None:
     args = ap.parse_args(argv)
     args.case = args.case.resolve()
     args.work = args.work.resolve()
-    {"mesh": cmd_mesh, "run": cmd_run, "bundle": cmd_bundle}[args.cmd](args)
+    {"mesh": cmd_mesh, "run": cmd_run, "bundle": cmd_bundle, "watch": cmd_watch}[args.cmd](args)
 
 
 if __name__ == "__main__":

@@ -104,6 +104,55 @@ def run_coefficients(run: Path, q: float, s_ref: float, d: float) -> dict[str, f
     }
 
 
+def vtk_area_vector(path: Path) -> np.ndarray:
+    """Sum of the face area vectors of a legacy ASCII VTK polydata surface [m²].
+
+    Each polygon's area vector is computed as a fan of triangles about its first
+    vertex (exact for the plane triangles of these meshes), oriented by the
+    vertex order as written (OpenFOAM: out of the fluid, into the body).
+    """
+    tokens = _open_text(path).split()
+    i = tokens.index("POINTS")
+    n = int(tokens[i + 1])
+    pts = np.array(tokens[i + 3 : i + 3 + 3 * n], dtype=float).reshape(n, 3)
+    j = tokens.index("POLYGONS")
+    m, size = int(tokens[j + 1]), int(tokens[j + 2])
+    conn = np.array(tokens[j + 3 : j + 3 + size], dtype=np.int64)
+    total = np.zeros(3)
+    k = 0
+    for _ in range(m):
+        nv = conn[k]
+        ids = conn[k + 1 : k + 1 + nv]
+        p = pts[ids]
+        total += 0.5 * np.cross(p[1:-1] - p[0], p[2:] - p[0]).sum(axis=0)
+        k += nv + 1
+    return total
+
+
+def patch_breakdown(run: Path, patches: list[str], p_inf: float, q: float,
+                    s_ref: float) -> dict[str, dict[str, float]]:
+    """Gauge-pressure CX and CN of each patch from its ``forces_<patch>`` file.
+
+    The files hold ∑ p S_f with absolute p (pRef 0); the gauge part is
+    ∑ (p - p∞) S_f = F - p∞ ∑ S_f, with ∑ S_f summed over the patch's stored
+    surface (same faces).  Also the area-weighted mean pressure ratio p/p∞ over
+    the patch's projection on x (meaningful for the base and the cavity bottom).
+    """
+    pp = run / "postProcessing"
+    out: dict[str, dict[str, float]] = {}
+    surf_dir = sorted((pp / "surfaces").iterdir())[-1]
+    for p in patches:
+        names, row = read_final_row(pp / f"forces_{p}", "force")
+        f = dict(zip(names, row, strict=True))
+        fp = np.array([f["pressure_x"], f["pressure_y"], f["pressure_z"]])
+        area = vtk_area_vector(surf_dir / f"{p}.vtk")
+        gauge = fp - p_inf * area
+        out[p] = {"cx": float(gauge[0] / (q * s_ref)), "cn": float(gauge[2] / (q * s_ref)),
+                  "area_x_m2": float(area[0]),
+                  "p_mean_x_over_p_inf": float(fp[0] / area[0] / p_inf) if area[0] else math.nan}
+    return out
+
+
 def _slope(alpha_rad: np.ndarray, y: np.ndarray) -> float:
     a = np.vstack([np.ones_like(alpha_rad), alpha_rad]).T
     return float(np.linalg.lstsq(a, y, rcond=None)[0][1])
@@ -129,6 +178,8 @@ def sweep(case_dir: Path) -> dict[str, dict[str, object]]:
             rc = run_coefficients(run_dir, q, s_ref, d)
             rc["alpha_deg"] = float(r["alpha_deg"])
             rc["cm_base"] = rc["cm_cg"] + rc["cn"] * lever
+            rc["patches"] = patch_breakdown(run_dir, list(cfd["patches"]), float(flow["p_pa"]),
+                                            q, s_ref)
             runs.append(rc)
         runs.sort(key=lambda x: x["alpha_deg"])
         al = np.radians([r["alpha_deg"] for r in runs])
@@ -172,6 +223,12 @@ def _toml(case_dir: Path, res: dict[str, dict[str, object]]) -> str:
                       "cx_from_forces", "cn_from_forces", "cm_cg_from_forces"):
                 lines.append(f"{k} = {r[k]:.10g}")
             lines.append("")
+            for p, b in r["patches"].items():
+                lines.append(f"[{variant}.runs.patches.{p}]   # gauge pressure (p - p_inf)")
+                lines.append(f"cx = {b['cx']:.8g}")
+                lines.append(f"cn = {b['cn']:.8g}")
+                lines.append(f"p_mean_x_over_p_inf = {b['p_mean_x_over_p_inf']:.8g}")
+                lines.append("")
     return "\n".join(lines)
 
 
@@ -182,6 +239,14 @@ def _markdown(res: dict[str, dict[str, object]]) -> str:
         for r in v["runs"]:  # type: ignore[union-attr]
             rows.append(f"| {variant} | {r['alpha_deg']:g} | {r['cx']:.4f} | {r['cn']:.4f} | "
                         f"{r['cm_cg']:.4f} | {r['cm_base']:.4f} | {r['cs']:.1e} |")
+    rows += ["", "| variant | α (deg) | " + " | ".join(f"CX {p}" for p in
+                                                       ("nose", "body", "fins", "base", "cavity"))
+             + " |", "|---|---|---|---|---|---|---|"]
+    for variant, v in res.items():
+        for r in v["runs"]:  # type: ignore[union-attr]
+            cells = [f"{r['patches'][p]['cx']:.4f}" if p in r["patches"] else "–"
+                     for p in ("nose", "body", "fins", "base", "cavity")]
+            rows.append(f"| {variant} | {r['alpha_deg']:g} | " + " | ".join(cells) + " |")
     rows += ["", "| variant | CX0 | CNα (/rad) | Cmα CG (/rad) | Cmα base (/rad) | X_cp (cal) |",
              "|---|---|---|---|---|---|"]
     for variant, v in res.items():

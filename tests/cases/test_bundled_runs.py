@@ -16,6 +16,7 @@ README quotes.
 
 from __future__ import annotations
 
+import tomllib
 from pathlib import Path
 
 import numpy as np
@@ -92,3 +93,25 @@ def test_forcecoeffs_match_the_forces_and_the_free_stream(case, cfg, run):
     assert cd == pytest.approx(fo.force[0] / (q * s), rel=1e-6)
     assert cl == pytest.approx(fo.force[2] / (q * s), rel=1e-6, abs=1e-9)
     assert cm == pytest.approx(fo.moment[1] / (q * s * d), rel=1e-6, abs=1e-9)
+
+
+@pytest.mark.slow
+@pytest.mark.parametrize("path", CASE_FILES, ids=[p.parent.name for p in CASE_FILES])
+def test_sweep_gives_the_solver_coefficients_quoted_in_the_readme(path):
+    """cfd-postproc sweep (surface integration) vs the solver's forceCoeffs (numpy script)."""
+    from cfd_postproc.study import analyse_case
+
+    expected = tomllib.loads((path.parent / "cfd" / "solver_coefficients.toml").read_text())
+    analysis = analyse_case(load_case(path))
+    readme = (path.parent / "README.md").read_text()
+    for variant, cfga in analysis.configurations.items():
+        got, exp = cfga.summary(), expected[variant]
+        assert got["cx0"] == pytest.approx(exp["cx0"], rel=1e-4)
+        assert got["cn_alpha"] == pytest.approx(exp["cn_alpha_per_rad"], rel=1e-4)
+        assert got["cm_alpha_cg"] == pytest.approx(exp["cm_alpha_cg_per_rad"], rel=1e-4)
+        assert got["cm_alpha_base"] == pytest.approx(exp["cm_alpha_base_per_rad"], rel=1e-4)
+        # the README quotes the same numbers (rounded as printed there)
+        assert f"| {variant} | {exp['cx0']:.4f} | {exp['cn_alpha_per_rad']:.3f} | " in readme
+    if "cavity" in analysis.configurations:
+        table = analysis.comparison
+        assert {"reference", "cavity"} <= set(map(str, table.columns))

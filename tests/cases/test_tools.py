@@ -46,19 +46,28 @@ def test_cone_nose_and_unknown_shape():
         finned_body.nose_radius(bad, 0.05)
 
 
-def test_settled_needs_a_full_window_below_tolerance():
+def test_settled_compares_the_means_of_the_last_two_windows():
     t = np.linspace(0.0, 1e-3, 1001)
     flat = np.column_stack([0.5 + 0 * t, 0.1 + 0 * t, -0.05 + 0 * t])
     kw = {"window": 1e-4, "tolerance": 1e-3, "min_time": 5e-4}
     assert run_case.settled(t, flat, **kw)
     assert not run_case.settled(t[:400], flat[:400], **kw)  # before min_time
     drift = flat.copy()
-    drift[:, 1] += 20.0 * t  # 2e-3 change over the last window
+    drift[:, 1] += 15.0 * t  # the mean moves by 1.5e-3 per window
     assert not run_case.settled(t, drift, **kw)
     slow = flat.copy()
-    slow[:, 2] += 5.0 * t  # 5e-4 over the window
+    slow[:, 2] += 5.0 * t  # 5e-4 per window
     assert run_case.settled(t, slow, **kw)
-    assert not run_case.settled(t[-10:], flat[-10:], **{**kw, "window": 5e-6, "min_time": 0})
+    # an oscillation of period window/4 and amplitude 5e-3: its window means are equal
+    wavy = flat.copy()
+    wavy[:, 0] += 5e-3 * np.sin(2 * np.pi * t / 2.5e-5)
+    assert run_case.settled(t, wavy, **kw)
+    # ... unless the period is long compared with the window
+    slow_wave = flat.copy()
+    slow_wave[:, 0] += 5e-3 * np.sin(2 * np.pi * t / 4e-4)
+    assert not run_case.settled(t[:951], slow_wave[:951], **kw)  # means differ by 4.5e-3
+    # two full windows of history are needed
+    assert not run_case.settled(t[-150:], flat[-150:], **{**kw, "min_time": 0})
 
 
 def test_rotate_u_file_tilts_the_free_stream(tmp_path):
@@ -127,11 +136,16 @@ def test_checkpoint_decision_is_independent_of_when_it_is_asked():
         if stop is not None:
             break
     assert stop == pytest.approx(stop_all)
-    # the first checkpoint where the range over the last window <= tol, plus one interval
-    ks = np.arange(1, 17)
-    tk = 1e-3 + ks * 5e-5
-    rng = 0.2 * (np.exp(-(tk - 1e-4 - 1e-3) / 6e-5) - np.exp(-(tk - 1e-3) / 6e-5))
-    first = tk[(rng <= 1e-3) & (tk >= 1.3e-3 - 1e-12)][0]
+    # closed form: the first checkpoint where the mean of 0.5 + 0.2 exp(-(t - t0)/tau)
+    # over [tk - W, tk] differs from that over [tk - 2W, tk - W] by <= tol, plus one interval
+    tau, w = 6e-5, 1e-4
+    tk = 1e-3 + np.arange(1, 17) * 5e-5
+
+    def mean(a, b):
+        return 0.2 * tau * (np.exp(-(a - 1e-3) / tau) - np.exp(-(b - 1e-3) / tau)) / (b - a)
+
+    shift = np.abs(mean(tk - w, tk) - mean(tk - 2 * w, tk - w))
+    first = tk[(shift <= 1e-3) & (tk >= 1.3e-3 - 1e-12)][0]
     assert stop_all == pytest.approx(first + 5e-5)
     # nothing to decide before the history reaches min_time
     assert run_case.checkpoint_decision(t[:100], values[:100], rc, 1)[1] is None

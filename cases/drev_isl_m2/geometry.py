@@ -97,3 +97,11 @@ RUN_CONTROL = {
 RESTART_CONTROL = {"min_time": 2.5e-4, "max_time": 8.0e-4, "window": 1.0e-4, "tolerance": 1.0e-3,
                    "check_interval": 5.0e-5}
 """The same for a restart at another angle of attack (times counted from the restart)."""
+
+CONTROL_BY_VARIANT = {
+    # The cavity's pressure oscillates (a period of about 0.5 ms, Cd +-0.004 at 0 deg) and
+    # its window means never meet the criterion in an affordable time on this machine:
+    # shorter caps, the runs then end at the cap (their log_summary says so).
+    "cavity": {"run": {"max_time": 1.0e-3}, "restart": {"max_time": 5.0e-4}},
+}
+"""Per-variant changes to RUN_CONTROL / RESTART_CONTROL."""

@@ -168,8 +168,10 @@ def rotate_u_file(path: Path, alpha_deg: float) -> int:
     return count
 
 
-def _run_control(geo: ModuleType, restart: bool, start: float) -> RunControl:
-    rc = geo.RESTART_CONTROL if restart else geo.RUN_CONTROL
+def _run_control(geo: ModuleType, restart: bool, start: float, variant: str) -> RunControl:
+    rc = dict(geo.RESTART_CONTROL if restart else geo.RUN_CONTROL)
+    rc.update(getattr(geo, "CONTROL_BY_VARIANT", {}).get(variant, {}).get(
+        "restart" if restart else "run", {}))
     return RunControl(
         start_time=start,
         end_time=start + rc["max_time"],
@@ -202,7 +204,7 @@ def cmd_run(args: argparse.Namespace) -> None:
         if not msh.is_file():
             msg = f"{msh} missing: run the 'mesh' step first"
             raise SystemExit(msg)
-        rc = _run_control(geo, False, 0.0)
+        rc = _run_control(geo, False, 0.0, args.variant)
         write_case(case, body, fs, args.alpha, geo.CG_X, rc, n_procs=args.np)
         _foam_mesh(case, msh, walls, args.nice)
     else:
@@ -211,7 +213,7 @@ def cmd_run(args: argparse.Namespace) -> None:
             msg = f"{restart_from}: no final time directory to restart from"
             raise SystemExit(msg)
         t_start, src = times[-1]
-        rc = _run_control(geo, True, t_start)
+        rc = _run_control(geo, True, t_start, args.variant)
         write_case(case, body, fs, args.alpha, geo.CG_X, rc, n_procs=args.np)
         shutil.copytree(restart_from / "constant" / "polyMesh", case / "constant" / "polyMesh")
         shutil.copy(restart_from / "log.checkMesh", case / "log.checkMesh")
@@ -394,7 +396,7 @@ def cmd_watch(args: argparse.Namespace) -> None:
     case = args.work / args.variant / _alpha_name(args.alpha)
     restart = (case / "restart.json").is_file()
     start = json.loads((case / "restart.json").read_text())["time"] if restart else 0.0
-    rc = _run_control(geo, restart, start)
+    rc = _run_control(geo, restart, start, args.variant)
 
     def alive() -> bool:
         return Path(f"/proc/{args.pid}").exists()

@@ -80,6 +80,38 @@ def read_final_row(fo_dir: Path, stem: str) -> tuple[list[str], np.ndarray]:
     return best[1], best[2]
 
 
+def history_stats(fo_dir: Path, span_s: float = 5e-4, skip_s: float = 2.5e-4
+                  ) -> dict[str, float]:
+    """Time mean and range of Cd, Cl, CmPitch late in the run.
+
+    Over the last ``span_s`` of the run, or over all but its first ``skip_s``
+    (the transient) when the run is shorter than ``span_s + skip_s``.  Uses the
+    history of the run itself (the start-time folder with the most rows),
+    trapezoidal time average.
+    """
+    files = _dat_files(fo_dir, "coefficient")
+    best = None
+    for f in files:
+        text = _open_text(f)
+        names = [ln for ln in text.splitlines() if ln.startswith("# Time")][-1][1:].split()
+        rows = np.array([ln.split() for ln in text.splitlines()
+                         if ln.strip() and not ln.startswith("#")
+                         and len(ln.split()) == len(names)], dtype=float)
+        if best is None or len(rows) > len(best[1]):
+            best = (names, rows)
+    assert best is not None
+    names, rows = best
+    t = rows[:, 0]
+    keep = t >= max(t[-1] - span_s, t[0] + skip_s)
+    t, rows = t[keep], rows[keep]
+    out = {"span_s": float(t[-1] - t[0])}
+    for col, key in (("Cd", "cx"), ("Cl", "cn"), ("CmPitch", "cm_cg")):
+        v = rows[:, names.index(col)]
+        out[f"{key}_mean"] = float(np.trapezoid(v, t) / (t[-1] - t[0]))
+        out[f"{key}_range"] = float(np.ptp(v))
+    return out
+
+
 def run_coefficients(run: Path, q: float, s_ref: float, d: float) -> dict[str, float]:
     """Final CX, CS, CN, Cm (CG) of one bundled run, and the forces cross-check."""
     pp = run / "postProcessing"
@@ -178,6 +210,7 @@ def sweep(case_dir: Path) -> dict[str, dict[str, object]]:
             rc = run_coefficients(run_dir, q, s_ref, d)
             rc["alpha_deg"] = float(r["alpha_deg"])
             rc["cm_base"] = rc["cm_cg"] + rc["cn"] * lever
+            rc["history"] = history_stats(run_dir / "postProcessing" / "forceCoeffs")
             rc["patches"] = patch_breakdown(run_dir, list(cfd["patches"]), float(flow["p_pa"]),
                                             q, s_ref)
             runs.append(rc)
@@ -223,6 +256,10 @@ def _toml(case_dir: Path, res: dict[str, dict[str, object]]) -> str:
                       "cx_from_forces", "cn_from_forces", "cm_cg_from_forces"):
                 lines.append(f"{k} = {r[k]:.10g}")
             lines.append("")
+            lines.append(f"[{variant}.runs.history]   # over the last span_s of the run")
+            for k, val in r["history"].items():
+                lines.append(f"{k} = {val:.8g}")
+            lines.append("")
             for p, b in r["patches"].items():
                 lines.append(f"[{variant}.runs.patches.{p}]   # gauge pressure (p - p_inf)")
                 lines.append(f"cx = {b['cx']:.8g}")
@@ -233,12 +270,18 @@ def _toml(case_dir: Path, res: dict[str, dict[str, object]]) -> str:
 
 
 def _markdown(res: dict[str, dict[str, object]]) -> str:
-    rows = ["| variant | α (deg) | CX | CN | Cm (CG) | Cm (base) | CS |",
-            "|---|---|---|---|---|---|---|"]
+    rows = ["| variant | α (deg) | CX | CN | Cm (CG) | Cm (base) | CS | late CX mean (range) "
+            "| late CN mean (range) | late Cm mean (range) | over (ms) |",
+            "|---|---|---|---|---|---|---|---|---|---|---|"]
     for variant, v in res.items():
         for r in v["runs"]:  # type: ignore[union-attr]
+            h = r["history"]
             rows.append(f"| {variant} | {r['alpha_deg']:g} | {r['cx']:.4f} | {r['cn']:.4f} | "
-                        f"{r['cm_cg']:.4f} | {r['cm_base']:.4f} | {r['cs']:.1e} |")
+                        f"{r['cm_cg']:.4f} | {r['cm_base']:.4f} | {r['cs']:.1e} | "
+                        f"{h['cx_mean']:.4f} ({h['cx_range']:.4f}) | "
+                        f"{h['cn_mean']:.4f} ({h['cn_range']:.4f}) | "
+                        f"{h['cm_cg_mean']:.4f} ({h['cm_cg_range']:.4f}) | "
+                        f"{1e3 * h['span_s']:.2f} |")
     rows += ["", "| variant | α (deg) | " + " | ".join(f"CX {p}" for p in
                                                        ("nose", "body", "fins", "base", "cavity"))
              + " |", "|---|---|---|---|---|---|---|"]

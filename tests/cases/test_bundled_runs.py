@@ -115,3 +115,18 @@ def test_sweep_gives_the_solver_coefficients_quoted_in_the_readme(path):
     if "cavity" in analysis.configurations:
         table = analysis.comparison
         assert {"reference", "cavity"} <= set(map(str, table.columns))
+
+
+@pytest.mark.parametrize(("case", "cfg", "run"), [r for r in RUNS if "cavity" in r.id])
+def test_the_sting_is_stored_and_integrates_to_its_forces(case, cfg, run):
+    """The sting is the tunnel's (not in the model's patches) but is bundled too."""
+    from cfd_postproc.errors import OpenSurfaceWarning
+
+    surface = read_surface(run.surface, patches=["sting"])
+    with pytest.warns(OpenSurfaceWarning, match="open"):
+        res = integrate_pressure(surface, p_ref=0.0, ref_point=case.model.cg_m)
+    fp = read_forces(Path(run.forces).parent / "forces_sting").last()
+    scale = np.linalg.norm(fp.force_pressure)
+    _close(res.total.force, fp.force_pressure, scale)
+    _close(res.total.moment, fp.moment_pressure,
+           max(np.linalg.norm(fp.moment_pressure), scale * case.model.d_m))

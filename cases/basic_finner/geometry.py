@@ -6,8 +6,9 @@ of 2.836 calibres (0.5/tan 10°) on a cylinder, 10 calibres long in all, four
 rectangular fins of 1 × 1 calibre (chord × exposed span) at the base, 0.08 calibre
 thick, CG 5.5 calibres from the nose.  Departures from the published shape (for
 meshing; stated in the case README): the cone tip is cut flat at 1 mm radius
-(0.033 cal), and the fins' leading edge is a symmetric 14° wedge (the report's
-0.004-calibre leading-edge radius is not resolved) with a blunt trailing edge.
+(0.033 cal), and the fins' leading and trailing edges are symmetric 14° wedges
+(the report's 0.004-calibre leading-edge radius is not resolved; a blunt trailing
+edge let the impulsive start pull the pressure behind it negative at M 2.375).
 
 Axes: the virtual sharp cone tip is the origin, the body lies along +x, the free
 stream is U = V (cos α, 0, sin α); vertical fins in the plane y = 0.
@@ -37,7 +38,8 @@ FLOW = {"mach": 2.375, "p_pa": 101325.0, "t_k": 293.15}
 The runs are inviscid, so p and T only scale the forces (the coefficients depend on M)."""
 
 THICKNESS = 0.08 * D
-FINS = Fins(chord=1.0 * D, span=1.0 * D, thickness=THICKNESS, le_wedge=2.0 * THICKNESS)
+FINS = Fins(chord=1.0 * D, span=1.0 * D, thickness=THICKNESS, le_wedge=2.0 * THICKNESS,
+            te_wedge=2.0 * THICKNESS)
 
 VARIANTS = {
     "reference": FinnedBody(
@@ -50,6 +52,10 @@ VARIANTS = {
         fins=FINS,
     ),
 }
+
+WAKE_AT_REST = True
+"""Start with the gas behind the base at rest (foam_case.write_setfields): the impulsive
+start from a uniform U∞ drove the pressure behind the base to zero at this Mach number."""
 
 DOMAIN = Domain(x_in=-0.04, x_out=L + 0.12, radius=0.28)
 

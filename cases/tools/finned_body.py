@@ -62,12 +62,16 @@ class Fins:
     le_wedge : float
         Axial length of the symmetric wedge forming the leading edge [m]
         (half-angle atan(thickness / 2 / le_wedge)); 0 gives a blunt leading edge.
+    te_wedge : float
+        The same for the trailing edge, which then ends in a line in the base plane;
+        0 (default) gives a blunt trailing edge flush with the base.
     """
 
     chord: float
     span: float
     thickness: float
     le_wedge: float
+    te_wedge: float = 0.0
 
 
 @dataclass(frozen=True)
@@ -267,10 +271,16 @@ def _build_solids(gmsh: Any, body: FinnedBody, domain: Domain) -> int:
     for k in range(4):
         ang = k * math.pi / 2.0  # 0: +z (upper vertical), pi/2: -y ... around x
         # section in the plane normal to the span direction, built for the +z fin
-        pts2d = [(x_le, 0.0), (x_le + f.le_wedge, half_t), (length, half_t),
-                 (length, -half_t), (x_le + f.le_wedge, -half_t)]
-        if f.le_wedge <= 0.0:
-            pts2d = [(x_le, half_t), (length, half_t), (length, -half_t), (x_le, -half_t)]
+        # (the vertex order of the blunt-edged sections is kept as the bundled meshes had it)
+        if f.te_wedge > 0.0:
+            back = [(length - f.te_wedge, half_t), (length, 0.0), (length - f.te_wedge, -half_t)]
+        else:
+            back = [(length, half_t), (length, -half_t)]
+        if f.le_wedge > 0.0:
+            pts2d = [(x_le, 0.0), (x_le + f.le_wedge, half_t), *back,
+                     (x_le + f.le_wedge, -half_t)]
+        else:
+            pts2d = [(x_le, half_t), *back, (x_le, -half_t)]
         ptags = [occ.addPoint(x, y, r_root) for x, y in pts2d]
         ltags = [occ.addLine(ptags[i], ptags[(i + 1) % len(ptags)]) for i in range(len(ptags))]
         sec = occ.addPlaneSurface([occ.addCurveLoop(ltags)])

@@ -53,7 +53,8 @@ from finned_body import FinnedBody, nose_radius, wall_patches  # noqa: E402
 
 from cfd_postproc.flow import FreeStream  # noqa: E402
 
-__all__ = ["RunControl", "model_patches", "write_case", "write_controldict", "u_vector"]
+__all__ = ["RunControl", "model_patches", "u_vector", "write_case", "write_controldict",
+           "write_setfields"]
 
 R_UNIVERSAL = 8314.46261815324
 """OpenFOAM's universal gas constant [J/(kmol K)] (NA k, v1912)."""
@@ -80,6 +81,8 @@ class RunControl:
         criterion evaluated) at start_time + k * check_interval exactly, and a
         run stops one checkpoint after the first one at which the criterion
         holds, so a rerun stops at the same time step whatever the machine's speed.
+    max_co : float
+        Courant number limit of the adjustable time step.
     """
 
     start_time: float
@@ -88,6 +91,7 @@ class RunControl:
     window: float
     tolerance: float
     check_interval: float = 5.0e-5
+    max_co: float = 0.5
 
 
 def model_patches(body: FinnedBody) -> list[str]:
@@ -281,10 +285,35 @@ timeFormat      general;
 timePrecision   10;
 runTimeModifiable true;
 adjustTimeStep  yes;
-maxCo           0.5;
+maxCo           {rc.max_co:.10g};
 maxDeltaT       1;
 
 {_functions(body, fs, cg_x, rc, force_interval)}
+""")
+
+
+def write_setfields(case: Path, body: FinnedBody, x_out: float) -> None:
+    """``system/setFieldsDict``: the gas behind the base starts at rest.
+
+    With the whole field at U∞ at t = 0 the gas just behind a blunt base moves
+    away from it at once; at M 2.375 the resulting expansion took the pressure
+    there to zero and the solver stopped (floating-point exception in sqrt(T)).
+    A cylinder of stagnant gas of the base's radius, from the base to the outlet,
+    lets the stream turn round the base corner instead.
+    """
+    r = body.radius * 1.005
+    _write(case / "system" / "setFieldsDict", "dictionary", "setFieldsDict", f"""
+defaultFieldValues ( );
+regions
+(
+    cylinderToCell
+    {{
+        p1 ({body.length:.10g} 0 0);
+        p2 ({x_out + 0.01:.10g} 0 0);
+        radius {r:.10g};
+        fieldValues ( volVectorFieldValue U (0 0 0) );
+    }}
+);
 """)
 
 

@@ -46,7 +46,7 @@ sys.path.insert(0, str(TOOLS))
 sys.path.insert(0, str(TOOLS.parents[1]))
 
 from finned_body import FinnedBody, build_and_mesh, wall_patches  # noqa: E402
-from foam_case import RunControl, write_case  # noqa: E402
+from foam_case import RunControl, write_case, write_setfields  # noqa: E402
 
 from cfd_postproc.flow import FreeStream  # noqa: E402
 
@@ -179,6 +179,7 @@ def _run_control(geo: ModuleType, restart: bool, start: float, variant: str) -> 
         window=rc["window"],
         tolerance=rc["tolerance"],
         check_interval=rc.get("check_interval", 5.0e-5),
+        max_co=rc.get("max_co", 0.5),
     )
 
 
@@ -207,6 +208,9 @@ def cmd_run(args: argparse.Namespace) -> None:
         rc = _run_control(geo, False, 0.0, args.variant)
         write_case(case, body, fs, args.alpha, geo.CG_X, rc, n_procs=args.np)
         _foam_mesh(case, msh, walls, args.nice)
+        if getattr(geo, "WAKE_AT_REST", False):
+            write_setfields(case, body, geo.DOMAIN.x_out)
+            _sh(["setFields"], case, case / "log.setFields", args.nice)
     else:
         times = _time_dirs(restart_from)
         if not times or times[-1][0] <= 0.0:
@@ -480,7 +484,9 @@ def _coefficients(case: Path, start: float) -> tuple[list[str], np.ndarray]:
 # -------------------------------------------------------------------------- bundle
 def _gz(src: Path, dst: Path) -> None:
     dst.parent.mkdir(parents=True, exist_ok=True)
-    with src.open("rb") as fi, gzip.open(dst.with_name(dst.name + ".gz"), "wb", 9) as fo:
+    # no name and mtime 0 in the gzip header: the same file always gives the same bytes
+    with src.open("rb") as fi, dst.with_name(dst.name + ".gz").open("wb") as raw, \
+            gzip.GzipFile(filename="", mode="wb", compresslevel=9, fileobj=raw, mtime=0) as fo:
         shutil.copyfileobj(fi, fo)
 
 

@@ -66,8 +66,10 @@ def read_final_row(fo_dir: Path, stem: str) -> tuple[list[str], np.ndarray]:
         if not header:
             msg = f"{f}: no '# Time' header line"
             raise SystemExit(msg)
-        names = re.sub(r"[()]", " ", header[-1][1:]).split()
-        rows = [re.sub(r"[()]", " ", ln).split() for ln in text.splitlines()
+        # force/moment files group vectors in parentheses; coefficient names hold "(f)"
+        strip = (lambda x: re.sub(r"[()]", " ", x)) if stem != "coefficient" else (lambda x: x)
+        names = strip(header[-1][1:]).split()
+        rows = [strip(ln).split() for ln in text.splitlines()
                 if ln.strip() and not ln.startswith("#")]
         rows = [r for r in rows if len(r) == len(names)]
         if not rows:

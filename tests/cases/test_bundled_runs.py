@@ -95,7 +95,6 @@ def test_forcecoeffs_match_the_forces_and_the_free_stream(case, cfg, run):
     assert cm == pytest.approx(fo.moment[1] / (q * s * d), rel=1e-6, abs=1e-9)
 
 
-@pytest.mark.slow
 @pytest.mark.parametrize("path", CASE_FILES, ids=[p.parent.name for p in CASE_FILES])
 def test_sweep_gives_the_solver_coefficients_quoted_in_the_readme(path):
     """cfd-postproc sweep (surface integration) vs the solver's forceCoeffs (numpy script)."""

@@ -388,7 +388,9 @@ solvers
 """)
     _write(case / "system" / "decomposeParDict", "dictionary", "decomposeParDict", f"""
 numberOfSubdomains {max(n_procs, 1)};
-method          scotch;
+// Debian's v1912 has no Scotch (dummyScotchDecomp): cut the domain into slabs along x
+method          simple;
+simpleCoeffs    {{ n ({max(n_procs, 1)} 1 1); delta 0.001; }}
 """)
     write_controldict(case, body, fs, cg_x, rc)
     u = u_vector(fs.velocity, alpha_deg)

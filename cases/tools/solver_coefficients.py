@@ -138,8 +138,8 @@ def run_coefficients(run: Path, q: float, s_ref: float, d: float) -> dict[str, f
     }
 
 
-def vtk_area_vector(path: Path) -> np.ndarray:
-    """Sum of the face area vectors of a legacy ASCII VTK polydata surface [m²].
+def vtk_area_vector(path: Path) -> tuple[np.ndarray, float]:
+    """Sum of the face area vectors of a legacy ASCII VTK polydata surface [m²], and its area.
 
     Each polygon's area vector is computed as a fan of triangles about its first
     vertex (exact for the plane triangles of these meshes), oriented by the
@@ -153,14 +153,17 @@ def vtk_area_vector(path: Path) -> np.ndarray:
     m, size = int(tokens[j + 1]), int(tokens[j + 2])
     conn = np.array(tokens[j + 3 : j + 3 + size], dtype=np.int64)
     total = np.zeros(3)
+    area = 0.0
     k = 0
     for _ in range(m):
         nv = conn[k]
         ids = conn[k + 1 : k + 1 + nv]
         p = pts[ids]
-        total += 0.5 * np.cross(p[1:-1] - p[0], p[2:] - p[0]).sum(axis=0)
+        s_f = 0.5 * np.cross(p[1:-1] - p[0], p[2:] - p[0]).sum(axis=0)
+        total += s_f
+        area += float(np.linalg.norm(s_f))
         k += nv + 1
-    return total
+    return total, area
 
 
 def patch_breakdown(run: Path, patches: list[str], p_inf: float, q: float,
@@ -169,8 +172,9 @@ def patch_breakdown(run: Path, patches: list[str], p_inf: float, q: float,
 
     The files hold ∑ p S_f with absolute p (pRef 0); the gauge part is
     ∑ (p - p∞) S_f = F - p∞ ∑ S_f, with ∑ S_f summed over the patch's stored
-    surface (same faces).  Also the area-weighted mean pressure ratio p/p∞ over
-    the patch's projection on x (meaningful for the base and the cavity bottom).
+    surface (same faces).  Also the mean pressure ratio p/p∞ over the patch's
+    projection on x (F_x / ∑ S_x / p∞: the base, the cavity bottom), where that
+    projection is not nearly zero.
     """
     pp = run / "postProcessing"
     out: dict[str, dict[str, float]] = {}
@@ -179,11 +183,12 @@ def patch_breakdown(run: Path, patches: list[str], p_inf: float, q: float,
         names, row = read_final_row(pp / f"forces_{p}", "force")
         f = dict(zip(names, row, strict=True))
         fp = np.array([f["pressure_x"], f["pressure_y"], f["pressure_z"]])
-        area = vtk_area_vector(surf_dir / f"{p}.vtk")
+        area, wetted = vtk_area_vector(surf_dir / f"{p}.vtk")
         gauge = fp - p_inf * area
         out[p] = {"cx": float(gauge[0] / (q * s_ref)), "cn": float(gauge[2] / (q * s_ref)),
-                  "area_x_m2": float(area[0]),
-                  "p_mean_x_over_p_inf": float(fp[0] / area[0] / p_inf) if area[0] else math.nan}
+                  "area_x_m2": float(area[0]), "area_m2": wetted}
+        if abs(area[0]) > 1e-3 * wetted:  # meaningless where the x-projections cancel
+            out[p]["p_mean_x_over_p_inf"] = float(fp[0] / area[0] / p_inf)
     return out
 
 
@@ -266,7 +271,8 @@ def _toml(case_dir: Path, res: dict[str, dict[str, object]]) -> str:
                 lines.append(f"[{variant}.runs.patches.{p}]   # gauge pressure (p - p_inf)")
                 lines.append(f"cx = {b['cx']:.8g}")
                 lines.append(f"cn = {b['cn']:.8g}")
-                lines.append(f"p_mean_x_over_p_inf = {b['p_mean_x_over_p_inf']:.8g}")
+                if "p_mean_x_over_p_inf" in b:
+                    lines.append(f"p_mean_x_over_p_inf = {b['p_mean_x_over_p_inf']:.8g}")
                 lines.append("")
     return "\n".join(lines)
 

@@ -2,8 +2,9 @@
 
 Numerics (measured stable on this machine, ``shared/notes/openfoam-on-this-machine.md``):
 Kurganov central-upwind flux, first-order (upwind) reconstruction of ρ, U, T,
-explicit Euler in time, ``maxCo 0.5``; perfect gas γ = 1.4, R = 287.05 J/(kg K),
-μ = 0 (the solver then skips its viscous correctors: Euler equations).
+explicit Euler in time, ``maxCo 0.5`` (``RunControl.max_co``); perfect gas γ = 1.4,
+R = 287.05 J/(kg K), μ = 0 (the solver then skips its viscous correctors: Euler
+equations).
 
 Boundary conditions: ``farfield`` (inflow face and lateral cylinder) fixed free
 stream, exact as long as the nose shock leaves through the outlet; ``outlet``
@@ -72,10 +73,10 @@ class RunControl:
         Flow time [s] before which the stop criterion is not checked
         (absolute, so a restart counts from its own start).
     window : float
-        Averaging window [s] of the stop criterion.
+        Length [s] of each of the two averaging windows of the stop criterion.
     tolerance : float
-        Absolute tolerance on the range (max - min) of Cd, Cl and CmPitch over
-        the last ``window`` of flow time.
+        Largest change of the time mean of each of Cd, Cl and CmPitch between
+        the last ``window`` of flow time and the ``window`` before it.
     check_interval : float
         Flow time [s] between checkpoints: the fields are written (and the stop
         criterion evaluated) at start_time + k * check_interval exactly, and a

@@ -9,14 +9,17 @@ Subcommands (``python cases/tools/run_case.py <cmd> --help``):
             final fields of ``--restart-from`` (default: the variant's aoa0) with
             every velocity vector rotated by α about -y (U∞ → V (cos α, 0, sin α)).
             Serial, or parallel with ``--np N`` (decomposePar + mpirun ... -parallel
-            + reconstructPar).  The solver stops when the force coefficients have
-            settled (``foam_case`` docstring) or at the end-time cap; then
-            ``rhoCentralFoam -postProcess -latestTime`` writes the forces, surfaces
-            and sets of the final fields together.
+            + reconstructPar).  The solver stops one checkpoint after the force
+            coefficients have settled (:func:`settled`, :func:`checkpoint_decision`)
+            or at the end-time cap; then ``rhoCentralFoam -postProcess
+            -latestTime`` writes the forces, surfaces and sets of the final fields
+            together, and ``log_summary.json`` records how the run went.
+``watch``   attach the stop watcher to a solver already running in a run
+            directory (``--pid``), then post-process and summarise as ``run`` does.
 ``bundle``  copy what the study needs from a run into
             ``<case>/cfd/<variant>/aoa<deg>/``: the final surfaces (legacy VTK, raw),
             sets, the forces/forceCoeffs files, ``log_summary.json``, ``checkMesh.txt``
-            (text files gzip-compressed except the legacy VTK).
+            (text files gzip-compressed, reproducibly, except the legacy VTK).
 
 OpenFOAM v1912 from Debian needs ``WM_PROJECT_DIR=/usr/share/openfoam`` in the
 environment to find its ``etc/`` files; this script sets it when it is missing.

@@ -152,10 +152,14 @@ def vtk_area_vector(path: Path) -> tuple[np.ndarray, float]:
     j = tokens.index("POLYGONS")
     m, size = int(tokens[j + 1]), int(tokens[j + 2])
     conn = np.array(tokens[j + 3 : j + 3 + size], dtype=np.int64)
+    if size == 4 * m and np.all(conn[::4] == 3):  # triangles (the tetrahedral meshes)
+        tri = pts[conn.reshape(m, 4)[:, 1:]]
+        s_f = 0.5 * np.cross(tri[:, 1] - tri[:, 0], tri[:, 2] - tri[:, 0])
+        return s_f.sum(axis=0), float(np.linalg.norm(s_f, axis=1).sum())
     total = np.zeros(3)
     area = 0.0
     k = 0
-    for _ in range(m):
+    for _ in range(m):  # general polygons: fan about the first vertex
         nv = conn[k]
         ids = conn[k + 1 : k + 1 + nv]
         p = pts[ids]
@@ -333,6 +337,7 @@ def main(argv: list[str] | None = None) -> None:
     ap.add_argument("case", type=Path, help="case folder with case.toml and cfd/")
     ap.add_argument("--markdown", action="store_true", help="also print Markdown tables")
     args = ap.parse_args(argv)
+    args.case = args.case.resolve()
     res = sweep(args.case)
     dest = args.case / "cfd" / "solver_coefficients.toml"
     dest.write_text(_toml(args.case, res))

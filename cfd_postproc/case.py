@@ -89,6 +89,8 @@ class ModelDefinition:
         Nose tip, centre of gravity (rotation), base centre [m].
     length_m, iy_kg_m2, mass_kg : float or None
         Optional data.
+    notes : str
+        Free text (e.g. what of the geometry is assumed).
     """
 
     name: str
@@ -100,6 +102,7 @@ class ModelDefinition:
     length_m: float | None = None
     iy_kg_m2: float | None = None
     mass_kg: float | None = None
+    notes: str = ""
 
     @property
     def d_m(self) -> float:
@@ -272,6 +275,7 @@ def _model(data: Any, where: str) -> ModelDefinition:
         length_m=t.optional_number("length_m", positive=True),
         iy_kg_m2=t.optional_number("iy_kg_m2", positive=True),
         mass_kg=t.optional_number("mass_kg", positive=True),
+        notes=t.string("notes", "") if t.has("notes") else "",
     )
 
 

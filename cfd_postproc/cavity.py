@@ -198,6 +198,7 @@ def compare_configurations(
     *,
     baseline: str,
     references: Mapping[str, Mapping[str, float]] | None = None,
+    pairs: list[tuple[str, str]] | None = None,
 ) -> pd.DataFrame:
     """The Table 1 shape: coefficients per configuration, differences in %, references.
 
@@ -211,6 +212,9 @@ def compare_configurations(
     references : mapping, optional
         ``{column label: {key: value}}`` printed beside ours (e.g. the paper's
         "CFD with cavity", "wind tunnel [9]").
+    pairs : list of (str, str), optional
+        The differences to show, ``(a, b)`` giving ``"Δ a vs b [%]"``; default
+        every other configuration against ``baseline``.
 
     Returns
     -------
@@ -227,12 +231,10 @@ def compare_configurations(
         row: dict[str, float | str] = {"unit": unit}
         for name, vals in values.items():
             row[name] = float(vals.get(key, np.nan))
-        base = row[baseline]
-        for name in values:
-            if name == baseline:
-                continue
-            other = row[name]
-            row[f"Δ {name} vs {baseline} [%]"] = (
+        for a, b in pairs if pairs is not None else [(n, baseline) for n in values
+                                                       if n != baseline]:
+            base, other = row[b], row[a]
+            row[f"Δ {a} vs {b} [%]"] = (
                 100.0 * (other - base) / abs(base) if base not in (0.0,) else np.nan
             )
         for ref_label, ref_vals in (references or {}).items():

@@ -392,9 +392,11 @@ def analyse_case(
                 for c in case.configurations}
     base = baseline or ("reference" if "reference" in analyses else next(iter(analyses)))
     values = {k: v.summary() for k, v in analyses.items()}
+    pairs = [(k, base) for k in analyses if k != base]
     for k, v in analyses.items():  # a column for each method (issue: profiles vs surface)
         ps = v.profile_summary()
         if ps is not None:
             values[f"{k} [profiles]"] = ps
-    table = compare_configurations(values, baseline=base, references=references)
+            pairs.append((f"{k} [profiles]", k))
+    table = compare_configurations(values, baseline=base, references=references, pairs=pairs)
     return CaseAnalysis(case, FrozenDict(analyses), table, base)

@@ -46,7 +46,9 @@ def _config(analysis_case, variant: str) -> Configuration:
         variant=variant,
         cg_x_m=m.x_from_base_m(m.cg_m),
         cg_datum="base",
-        geometry=f"d = {m.d_m:g} m" + (f", length {m.length_m:g} m" if m.length_m else ""),
+        geometry="; ".join(part for part in (
+            f"d = {m.d_m:g} m" + (f", length {m.length_m:g} m" if m.length_m else ""),
+            m.notes) if part),
     )
 
 

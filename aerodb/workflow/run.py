@@ -98,9 +98,15 @@ def _cfd_inputs(case: StudyCase) -> list[Path]:
 
 
 def _reference_columns(case: StudyCase) -> dict[str, dict[str, float]]:
-    """Table 1 style columns from reference tables that hold CX0/CNα/Cmα values."""
+    """Table 1 style columns: published CX0/CNα/Cmα of the case's reference/ tables.
+
+    Tables used for the regression are left out (the report has their own
+    section), as are values at another Mach number than the case's; a test
+    number (a MiRo test, a range-shot group) gets a column of its own.
+    """
     cols: dict[str, dict[str, float]] = {}
-    for path in case.references + tuple(_extra_references(case)):
+    mach = case.cfd.flow.mach
+    for path in _extra_references(case):
         try:
             table = read_toml(path)
         except AerodbError:
@@ -109,9 +115,12 @@ def _reference_columns(case: StudyCase) -> dict[str, dict[str, float]]:
             key = {"CX0": "cx0", "CNα": "cn_alpha"}.get(r.coefficient)
             if r.coefficient == "Cmα":
                 key = "cm_alpha_base" if r.moment_ref == "base" else "cm_alpha_cg"
-            if key is None or r.condition.alpha_rad is not None:
+            if (key is None or r.condition.alpha_rad is not None
+                    or abs(r.condition.mach - mach) > 0.01):
                 continue
-            label = f"{r.source.kind.replace('_', ' ')} {r.configuration.variant} ({path.stem})"
+            test = f" {r.source.test_number}" if r.source.test_number else ""
+            label = (f"{r.source.kind.replace('_', ' ')} {r.configuration.variant}{test} "
+                     f"[{path.stem}]")
             cols.setdefault(label, {})[key] = r.value_si
     return cols
 

@@ -78,8 +78,14 @@ class StepCache:
         inputs: Mapping[str, str],
         params: Mapping[str, Any],
         compute: Callable[[], T],
+        *,
+        valid: Callable[[T], bool] | None = None,
     ) -> T:
-        """The cached result of a step, computing (and storing) it if its key is new."""
+        """The cached result of a step, computing (and storing) it if its key is new.
+
+        ``valid(value)`` may reject a cached value whose side files are gone
+        (e.g. rendered recordings deleted from the cache folder).
+        """
         import time
 
         key = self.key(step, inputs, params)
@@ -88,8 +94,9 @@ class StepCache:
             try:
                 with open(path, "rb") as fh:
                     value = pickle.load(fh)
-                self.log.append(StepRecord(step, key, computed=False))
-                return value
+                if valid is None or valid(value):
+                    self.log.append(StepRecord(step, key, computed=False))
+                    return value
             except (OSError, pickle.UnpicklingError, EOFError, AttributeError, ImportError):
                 pass  # unreadable entry (older code): recompute and overwrite
         t0 = time.perf_counter()

@@ -194,7 +194,7 @@ def run_study(
 
         say("miro: tracking and identifying the MiRo tests")
         t = time.perf_counter()
-        miro = run_miro(case, cache=cache, workers=workers, progress=say)
+        miro = run_miro(case, cache=cache, out_dir=out, workers=workers, progress=say)
         timings["miro"] = time.perf_counter() - t
 
     # 3. database -------------------------------------------------------------------

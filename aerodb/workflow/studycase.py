@@ -11,6 +11,7 @@ refuses any top-level key it does not know:
         flow = { mach = 2.0, p_pa = 51122.0, t_k = 166.7 }  # optional: the free stream
                                                    # the tests are reduced with (default [flow])
         model = "planar"                           # identification model (planar|epicyclic)
+        variant = "cavity"                         # the configuration the rig tests (default)
 
         [[miro.tests]]
         name = "test2"
@@ -57,7 +58,7 @@ from ..errors import ConfigError
 __all__ = ["MiroTest", "StudyCase", "load_study_case"]
 
 TOP_KEYS = {"name", "title", "model", "flow", "cfd", "miro", "regression", "report"}
-MIRO_KEYS = {"flow", "model", "tests"}
+MIRO_KEYS = {"flow", "model", "tests", "variant"}
 TEST_KEYS = {"name", "markers", "calibration", "layout", "cam1", "cam2", "frames", "t_start_s",
              "t_end_s", "model", "synthetic", "notes"}
 
@@ -99,6 +100,7 @@ class StudyCase:
     references: tuple[Path, ...]
     baseline: str | None
     raw: Mapping[str, Any] = field(repr=False, default_factory=dict)
+    miro_variant: str = "cavity"
 
     @property
     def name(self) -> str:
@@ -248,4 +250,7 @@ def load_study_case(path: str | Path) -> StudyCase:
     baseline = report.get("baseline")
     if baseline is not None and baseline not in [c.variant for c in cfd.configurations]:
         raise _err(f"{p} [report]", f"baseline {baseline!r} is not a [[cfd]] variant")
-    return StudyCase(p, cfd, tests, miro_flow, references, baseline, data)
+    variant = miro.get("variant", "cavity")
+    if not isinstance(variant, str) or not variant:
+        raise _err(where, f"key 'variant' must be a configuration name, got {variant!r}")
+    return StudyCase(p, cfd, tests, miro_flow, references, baseline, data, variant)

@@ -1,0 +1,217 @@
+"""The MiRo part of ``aerodb run``: render (synthetic recipes), track, identify, pool.
+
+Per test, three cached steps:
+
+1. ``miro-render``: a synthetic recipe rendered to two MRAW recordings, the
+   rig's calibration, the marker layout and the truth
+   (:func:`aerodb.stereo.recipe.render_recipe`); real tests skip it.  The
+   files live in the cache folder, keyed by the recipe.
+2. ``miro-track``: the recording pair tracked (:func:`aerodb.stereo.pipeline.track`,
+   chunks through a process pool) into the attitude table, keyed by the
+   SHA-256 of the recordings, the calibration and the layout; the table is
+   written to ``<out>/miro/<test>.parquet``.
+3. ``miro-identify``: Cmα and Cmq+Cmα̇ (:func:`aerodb.identify.identify`),
+   keyed by the attitude table's content and the flow and model values.
+
+Then the tests are pooled (mean, scatter, 95 % interval) and fitted jointly
+(shared Cmα, Cmq), the Table 2 shape.
+"""
+
+from __future__ import annotations
+
+import concurrent.futures as cf
+import math
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import pandas as pd
+
+from ..errors import AerodbError, WorkflowError
+from ..identify import ModelReference, identify, joint_fit, pool, read_attitude, table2
+from ..identify.coefficients import cm_alpha_from_b, cm_q_from_a
+from ..identify.result import IdentificationResult, JointResult, Pooled
+from .cache import StepCache, hash_inputs
+from .records import miro_records
+from .studycase import MiroTest, StudyCase
+
+__all__ = ["MiroResult", "MiroTestResult", "run_miro"]
+
+
+@dataclass
+class MiroTestResult:
+    """One test: where its data came from, its attitude and its identification."""
+
+    test: MiroTest
+    attitude: pd.DataFrame
+    attitude_path: Path
+    identification: IdentificationResult
+    inputs: dict[str, str]
+    synthetic: Any | None = None  # SyntheticRecording
+    truth: dict[str, float] | None = None  # the values a synthetic recording was rendered with
+    track_stats: dict[str, Any] = field(default_factory=dict)
+
+
+@dataclass
+class MiroResult:
+    """All tests, pooled and jointly fitted."""
+
+    tests: list[MiroTestResult]
+    pooled: dict[str, Pooled] | None
+    joint: JointResult | None
+    table: pd.DataFrame
+    records: list
+    flow: Any
+    reference: ModelReference
+
+    @property
+    def synthetic(self) -> bool:
+        """Whether any test comes from a rendered recording."""
+        return any(t.test.is_synthetic for t in self.tests)
+
+
+def _model_reference(case: StudyCase) -> ModelReference:
+    m = case.cfd.model
+    return ModelReference(d_m=m.d_m, iy_kg_m2=m.iy_kg_m2, area_m2=m.reference.area_m2)
+
+
+def _truth(recipe: Any, flow: Any, ref: ModelReference) -> dict[str, float]:
+    b = 2.0 * math.pi * recipe.frequency_hz
+    return {
+        "frequency_hz": recipe.frequency_hz,
+        "A_per_s": recipe.damping_per_s,
+        "B_rad_per_s": b,
+        "cm_alpha": cm_alpha_from_b(b, flow, ref),
+        "cm_q": cm_q_from_a(recipe.damping_per_s, flow, ref),
+    }
+
+
+def _progress_bar(say: Callable[[str], None], label: str) -> Callable[[int, int], None]:
+    state = {"last": -1}
+
+    def cb(done: int, total: int) -> None:
+        pct = int(100 * done / max(total, 1))
+        if pct // 25 != state["last"] // 25 or done == total:
+            state["last"] = pct
+            say(f"{label}: {pct} %")
+
+    return cb
+
+
+def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
+              executor: cf.Executor, workers: int | None,
+              say: Callable[[str], None]) -> MiroTestResult:
+    from ..stereo.calibfile import load_calibration
+    from ..stereo.layout import read_layout
+    from ..stereo.pipeline import track
+    from ..stereo.recipe import SyntheticRecipe, render_recipe
+    from ..stereo.recording import RecordingPair, open_recording
+
+    flow, ref = case.miro_flow, _model_reference(case)
+    where = f"{case.path} [miro.tests] {test.name!r}"
+    synthetic = truth = None
+    if test.is_synthetic:
+        recipe = SyntheticRecipe.from_mapping(test.synthetic, where=f"{where} synthetic")
+        folder = cache.root / "recordings"
+
+        def render() -> Any:
+            key = cache.key("miro-render", {}, recipe.to_mapping())
+            return render_recipe(recipe, folder / key[:16], executor=executor,
+                                 progress=_progress_bar(say, f"rendering {test.name}"))
+
+        synthetic = cache.get_or_compute(
+            "miro-render", {}, recipe.to_mapping(), render,
+            valid=lambda rec: all(Path(p).exists() for p in (rec.cam1, rec.cam2,
+                                                               rec.calibration, rec.layout)),
+        )
+        cam1, cam2 = synthetic.cam1, synthetic.cam2
+        calibration, layout = synthetic.calibration, synthetic.layout
+        truth = _truth(recipe, flow, ref)
+    else:
+        cam1, cam2, calibration, layout = test.cam1, test.cam2, test.calibration, test.layout
+    mraw_files = [p.with_suffix(".mraw") for p in (cam1, cam2) if p.with_suffix(".mraw").exists()]
+    inputs = hash_inputs([cam1, cam2, *mraw_files, calibration, layout])
+    params = {"frames": test.frames, "test": test.name}
+
+    def do_track() -> Any:
+        pair = RecordingPair(open_recording(cam1), open_recording(cam2))
+        res = track(pair, load_calibration(calibration), read_layout(layout), frames=test.frames,
+                    executor=executor, workers=workers,
+                    progress=_progress_bar(say, f"tracking {test.name}"))
+        return res.table, res.stats
+
+    table, stats = cache.get_or_compute("miro-track", inputs, params, do_track)
+    from ..stereo.attitude_io import write_attitude
+
+    out.mkdir(parents=True, exist_ok=True)
+    attitude_path = out / f"{test.name.strip('#') or 'test'}.parquet"
+    write_attitude(table, attitude_path)
+    record = read_attitude(attitude_path)
+    id_params = {"model": test.model, "t_start_s": test.t_start_s, "t_end_s": test.t_end_s,
+                 "flow": flow.as_dict(), "d_m": ref.d_m, "iy": ref.iy_kg_m2, "test": test.name}
+
+    def do_identify() -> IdentificationResult:
+        return identify(record, flow, ref, model=test.model, t_start_s=test.t_start_s,
+                        t_end_s=test.t_end_s, label=test.name)
+
+    ident = cache.get_or_compute("miro-identify", {"attitude": record.sha256 or ""}, id_params,
+                                 do_identify)
+    inputs = dict(inputs)
+    inputs[str(attitude_path)] = record.sha256 or ""
+    return MiroTestResult(test, table, attitude_path, ident, inputs, synthetic, truth, stats)
+
+
+def run_miro(
+    case: StudyCase,
+    *,
+    cache: StepCache,
+    out_dir: Path,
+    workers: int | None = None,
+    executor: cf.Executor | None = None,
+    progress: Callable[[str], None] | None = None,
+) -> MiroResult:
+    """Track and identify every MiRo test of a case, pool them, and make their records."""
+    say = progress or (lambda _m: None)
+    own = executor is None
+    pool_exec = executor or cf.ProcessPoolExecutor(max_workers=workers)
+    try:
+        results = []
+        for test in case.miro_tests:
+            say(f"miro {test.name}{' (synthetic)' if test.is_synthetic else ''}")
+            try:
+                results.append(_run_test(case, test, cache=cache, out=out_dir / "miro",
+                                         executor=pool_exec, workers=workers, say=say))
+            except AerodbError as exc:
+                raise WorkflowError(f"{case.path}: MiRo test {test.name!r}: {exc}") from exc
+    finally:
+        if own:
+            pool_exec.shutdown()
+    idents = [r.identification for r in results]
+    pooled = pool(idents) if len(idents) > 1 else None
+    joint = None
+    if len(idents) > 1:
+        try:
+            joint = joint_fit(idents)
+        except AerodbError as exc:
+            say(f"joint fit not possible: {exc}")
+    table = table2(idents, pooled, joint)
+    flow, ref = case.miro_flow, _model_reference(case)
+    rows = []
+    for r in results:
+        d = r.identification.to_dict()
+        rows.append({"name": r.test.name, "flow": flow, "cm_alpha": d["cm_alpha"],
+                     "cm_q": d["cm_q"], "inputs": r.inputs,
+                     "parameters": {"frequency_hz": d["frequency_hz"]["value"],
+                                    "A_per_s": d["A_per_s"]["value"],
+                                    "window": r.identification.provenance.window,
+                                    "model": r.test.model, "markers": r.test.markers,
+                                    "synthetic": r.test.is_synthetic}})
+    if pooled is not None:
+        rows.append({"name": "pooled", "flow": flow,
+                     "cm_alpha": pooled["cm_alpha"].to_dict(), "cm_q": pooled["cm_q"].to_dict(),
+                     "inputs": {k: v for r in results for k, v in r.inputs.items()},
+                     "parameters": {"n_tests": len(results), "method": "mean of the tests"}})
+    synthetic = any(r.test.is_synthetic for r in results)
+    records = miro_records(case.cfd, case.miro_variant, rows, synthetic=synthetic)
+    return MiroResult(results, pooled, joint, table, records, flow, ref)

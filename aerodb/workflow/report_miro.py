@@ -1,0 +1,123 @@
+"""The MiRo sections of the case report (Table 2 analogue and Figs 16–21)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+
+from ..db.io.toml_tables import read_toml
+from ..errors import AerodbError
+from ..report import figures
+from ..report.document import Report
+from .miro import MiroResult
+from .studycase import StudyCase
+
+__all__ = ["add_miro_sections"]
+
+
+def _published(case: StudyCase) -> dict[str, dict[str, float]]:
+    """Published Cmα / Cmq+Cmα̇ per test number (e.g. the paper's Table 2), if the case has it."""
+    out: dict[str, dict[str, float]] = {}
+    folder = case.folder / "reference"
+    for path in sorted(folder.glob("*.toml")) if folder.is_dir() else []:
+        try:
+            table = read_toml(path)
+        except AerodbError:
+            continue
+        for r in table.records:
+            if r.coefficient not in ("Cmα", "Cmq+Cmα̇"):
+                continue
+            key = r.source.test_number or r.source.kind.replace("_", " ")
+            col = "cm_alpha" if r.coefficient == "Cmα" else "cm_q"
+            out.setdefault(key, {})[col] = r.value_si
+    return out
+
+
+def add_miro_sections(report: Report, case: StudyCase, miro: MiroResult) -> None:
+    """Append the MiRo part: the Table 2 analogue and the attitude and fit figures."""
+    report.heading("MiRo free-rotation tests: Cmα and Cmq (Table 2 analogue)")
+    if miro.synthetic:
+        report.paragraph(
+            "SYNTHETIC RECORDINGS: the tests marked synthetic were rendered by aerodb.stereo "
+            "from the recipes in case.toml (the paper's frequencies and damping), then "
+            "tracked and identified like real recordings. They check the pipeline; they are "
+            "not measurements."
+        )
+    fs, ref = miro.flow, miro.reference
+    report.paragraph(
+        f"Reduced with M = {fs.mach:g}, p = {fs.p:.6g} Pa, T = {fs.t:.6g} K "
+        f"(ρ = {fs.rho:.5g} kg/m³, V = {fs.velocity:.5g} m/s; basis: {fs.basis}), "
+        f"d = {ref.d_m:g} m, Iy = {ref.iy_kg_m2:g} kg m². Cmα from B = 2πf (Eq 14), "
+        "Cmq from A (Eq 13); the rig measures Cmq+Cmα̇ (ballistic q·d/V); 95 % intervals "
+        "from the coloured-residual covariance."
+    )
+    published = _published(case)
+    rows = []
+    for t in miro.tests:
+        est = t.identification.estimates
+        row = {"test": t.test.name, "markers": t.test.markers,
+               "synthetic": "yes" if t.test.is_synthetic else "no"}
+        for q, label in (("frequency_hz", "f [Hz]"), ("cm_alpha", "Cmα"),
+                         ("cm_q", "Cmq+Cmα̇")):
+            e = est[q]
+            row[label] = e.value
+            row[f"{label} 95 % low"] = e.ci95[0]
+            row[f"{label} 95 % high"] = e.ci95[1]
+        row["Cmα (FFT, paper's way)"] = t.identification.cm_alpha_fft
+        if t.truth is not None:
+            row["Cmα rendered"] = t.truth["cm_alpha"]
+            row["Cmq rendered"] = t.truth["cm_q"]
+        pub = published.get(t.test.name, {})
+        row["Cmα published"] = pub.get("cm_alpha", np.nan)
+        row["Cmq published"] = pub.get("cm_q", np.nan)
+        rows.append(row)
+    for label, src in (("pooled", miro.pooled), ("joint fit", None if miro.joint is None
+                                                   else miro.joint.estimates)):
+        if src is None:
+            continue
+        row = {"test": label, "markers": "", "synthetic": ""}
+        for q, col in (("frequency_hz", "f [Hz]"), ("cm_alpha", "Cmα"), ("cm_q", "Cmq+Cmα̇")):
+            e = src.get(q)
+            row[col] = np.nan if e is None else e.value
+            row[f"{col} 95 % low"] = np.nan if e is None else e.ci95[0]
+            row[f"{col} 95 % high"] = np.nan if e is None else e.ci95[1]
+        ff = published.get("free flight", {})
+        row["Cmα published"] = ff.get("cm_alpha", np.nan) if label == "pooled" else np.nan
+        row["Cmq published"] = ff.get("cm_q", np.nan) if label == "pooled" else np.nan
+        rows.append(row)
+    report.table(pd.DataFrame(rows), "Per test, pooled (mean of the tests, t-interval) and "
+                                     "joint fit (shared Cmα, Cmq); published values beside "
+                                     "(pooled row: free flight)", index=False)
+    for t in miro.tests:
+        tab = t.attitude
+        tt = tab["t_s"].to_numpy()
+        name = t.test.name.strip("#") or "test"
+        tag = " (synthetic)" if t.test.is_synthetic else ""
+        report.heading(f"Test {t.test.name}{tag}", 3)
+        report.paragraph(
+            f"{len(tab)} frames, {int(np.isfinite(tab['pitch_deg']).sum())} with an attitude; "
+            f"attitude table {t.attitude_path.name}; markers: {t.test.markers}.", note=True)
+        report.figure(figures.centre_position(tt, tab[["x_m", "y_m", "z_m"]].to_numpy(),
+                                              title=f"Centre position, test {t.test.name}"),
+                      f"centre_{name}", f"Centre of rotation against time, test "
+                                        f"{t.test.name} (paper Figs 16, 23)")
+        report.figure(figures.attitude_angles(tt, tab["roll_deg"].to_numpy(),
+                                              tab["pitch_deg"].to_numpy(),
+                                              tab["yaw_deg"].to_numpy(),
+                                              title=f"Euler angles, test {t.test.name}"),
+                      f"euler_{name}", f"Euler angles against time, test {t.test.name} "
+                                       "(paper Figs 17, 19, 22, 24)")
+        report.figure(figures.angular_polar(tab["alpha_deg"].to_numpy(),
+                                            tab["beta_deg"].to_numpy(),
+                                            title=f"Angular polar, test {t.test.name}"),
+                      f"polar_{name}", f"Angular polar, test {t.test.name} (paper Fig 20)")
+        fit = t.identification.fits.get("planar")
+        if fit is not None:
+            grid = np.linspace(fit.window.t_start_s, fit.window.t_end_s, 1500)
+            report.figure(
+                figures.pitch_fit(tt, tab["alpha_deg"].to_numpy(), grid,
+                                  np.degrees(fit.model(grid)),
+                                  title=f"Pitch angle and Eq 12 fit, test {t.test.name}",
+                                  window_s=(fit.window.t_start_s, fit.window.t_end_s)),
+                f"pitch_fit_{name}", f"Pitch angle with the fitted damped sine, test "
+                                     f"{t.test.name} (paper Fig 21)")

@@ -33,13 +33,17 @@ def main() -> None:
             res = run_study(args.case, db_url=db, out_dir=out, workers=args.workers)
             runs.append((label, time.perf_counter() - t0, res))
     for label, total, res in runs:
-        print(f"{label}: {total:.1f} s, new commit: {res.ingest.created}, "
-              f"regressions passed: {res.passed}")
+        print(
+            f"{label}: {total:.1f} s, new commit: {res.ingest.created}, "
+            f"regressions passed: {res.passed}"
+        )
         for step, sec in res.timings.items():
             print(f"    {step:<22} {sec:8.2f} s")
         for s in res.steps:
-            print(f"    step {s.step:<30} {'computed' if s.computed else 'cached  '} "
-                  f"{s.seconds:8.2f} s")
+            print(
+                f"    step {s.step:<30} {'computed' if s.computed else 'cached  '} "
+                f"{s.seconds:8.2f} s"
+            )
     cold, warm = runs[0][1], runs[1][1]
     print(f"cold run {cold:.1f} s (goal < 300 s); warm/cold ratio {warm / cold:.3f}")
 

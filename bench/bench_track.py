@@ -12,7 +12,7 @@ of 5 rings × 14, those within the view-angle limit); rendered once by
 * peer: what tracking saves — the Harris response of every whole frame of
   both cameras and its local maxima, with OpenCV (``cv2.cornerHarris`` and
   a 7 × 7 maximum filter) and with scikit-image (``corner_harris`` +
-  ``corner_peaks``), in the same number of processes.
+  ``corner_peaks``, on the first 60 pairs), in the same number of processes.
 
 Medians of ``--repeat`` runs, ours and the peers alternating so that all see
 the same machine load.
@@ -130,7 +130,8 @@ def main() -> None:
         ours.append(r)
         mode.append(stats["mode"])
         cv2r.append(_peer(_harris_cv2, folder, args.pairs, args.workers))
-        skr.append(_peer(_harris_skimage, folder, args.pairs, args.workers))
+        # scikit-image is ~15x slower than OpenCV: its rate on the first 60 pairs
+        skr.append(_peer(_harris_skimage, folder, min(60, args.pairs), args.workers))
     o, m, c, s = (statistics.median(x) for x in (ours, mode, cv2r, skr))
     load = os.getloadavg()[0]
     print(

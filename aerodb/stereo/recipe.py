@@ -165,7 +165,9 @@ class SyntheticRecipe:
             w, h = self.image_size_px
             object.__setattr__(self, "roi_origin_px", ((SENSOR_PX - w) // 2, (SENSOR_PX - h) // 2))
         object.__setattr__(self, "image_size_px", tuple(int(v) for v in self.image_size_px))
-        object.__setattr__(self, "roi_origin_px", tuple(int(v) for v in self.roi_origin_px))
+        roi = self.roi_origin_px
+        assert roi is not None
+        object.__setattr__(self, "roi_origin_px", tuple(int(v) for v in roi))
         object.__setattr__(self, "stations_m", tuple(float(v) for v in self.stations_m))
         object.__setattr__(self, "occluders", tuple(self.occluders))
         _check_recipe(self, "SyntheticRecipe")
@@ -631,7 +633,7 @@ def render_recipe(
             ex.shutdown()
     calib_path = save_calibration(
         Calibration(
-            cameras=[c.with_(name=f"cam{k + 1}") for k, c in enumerate(cams)],
+            cameras=tuple(c.with_(name=f"cam{k + 1}") for k, c in enumerate(cams)),
             world="tunnel axes (x upstream, y starboard, z down); SYNTHETIC rig, exact",
             method="synthetic (aerodb.stereo.recipe): the rendering cameras, not a calibration",
         ),

@@ -376,7 +376,7 @@ def _sprites(
     segs = np.full((len(mk), max(len(x) for x in seg_lists)), -1)
     for m, sl in enumerate(seg_lists):
         segs[m, : len(sl)] = sl
-    out = [], [], [], []
+    out: tuple[list[NDArray], ...] = ([], [], [], [])
     per = max(1, _SPRITE_PIXELS // (2 * half + 1) ** 2)  # batches that stay in cache
     for a in range(0, fi.size, per):
         parts = _sprite_batch(

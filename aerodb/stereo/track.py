@@ -295,7 +295,8 @@ class _Frames:
         per = h * w * np.dtype(pair.cam1.dtype).itemsize
         self.size = max(1, budget_bytes // per)
         self.a = self.b = start
-        self.f1 = self.f2 = None
+        self.f1: NDArray | None = None
+        self.f2: NDArray | None = None
 
     def get(self, a: int, b: int) -> tuple[NDArray, NDArray]:
         """Frames [a, b) (absolute pair indices) of both cameras."""

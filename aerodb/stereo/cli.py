@@ -665,6 +665,12 @@ def _vector(value: str | None, name: str) -> np.ndarray | None:
 @click.option("--cam1", required=True, help="Camera-1 recording (.cih/.cihx/.mraw, TIFF, folder).")
 @click.option("--cam2", required=True, help="Camera-2 recording.")
 @click.option(
+    "--fps",
+    type=click.FloatRange(min=0, min_open=True),
+    default=None,
+    help="Frame rate of image sequences [1/s] (MRAW headers have their own).",
+)
+@click.option(
     "--offset",
     type=int,
     default=0,
@@ -726,6 +732,7 @@ def track_cmd(
     layout_path,
     cam1,
     cam2,
+    fps,
     offset,
     frames,
     workers,
@@ -774,7 +781,12 @@ def track_cmd(
         if len(calib.cameras) < 2:
             raise ConfigError(f"{calib_path}: needs two cameras, has {len(calib.cameras)}")
         layout = read_layout(layout_path)
-        pair = RecordingPair(open_recording(cam1), open_recording(cam2), offset)
+
+        def _open(path: str):
+            mraw = Path(path).suffix.lower() in (".cih", ".cihx", ".mraw")
+            return open_recording(path, **({} if fps is None or mraw else {"fps": fps}))
+
+        pair = RecordingPair(_open(cam1), _open(cam2), offset)
         n = len(pair)
         a, b = 0, n
         if rng_frames is not None:

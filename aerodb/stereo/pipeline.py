@@ -186,6 +186,8 @@ def track(
     TrackingError
         A chunk where tracking never starts (no markers, ambiguous layout),
         cameras whose image size differs from the recordings', a bad range.
+    RecordingError
+        Recordings without a frame rate (image sequences opened without ``fps``).
     """
     t0 = time.perf_counter()
     cams = list(calibration.cameras if isinstance(calibration, Calibration) else calibration)
@@ -200,6 +202,7 @@ def track(
             f"frame range [{a}, {b}) is not inside the recordings' [0, {n}); give A:B with "
             f"0 <= A < B <= {n}"
         )
+    t_s = pair.times_s(a, b)  # before the work: a recording without a frame rate fails now
     nw = int(workers or os.cpu_count() or 1)
     if chunk_frames:
         ranges = [(s, min(s + int(chunk_frames), b)) for s in range(a, b, int(chunk_frames))]
@@ -233,7 +236,7 @@ def track(
         residuals_m=np.zeros((len(cat["frame"]), N)),
         used=np.zeros((len(cat["frame"]), N), bool),
     )
-    table = attitude_table(fit, t_s=pair.times_s(a, b), frame=cat["frame"], tunnel=tunnel)
+    table = attitude_table(fit, t_s=t_s, frame=cat["frame"], tunnel=tunnel)
     stats = {
         "frames": b - a,
         "chunks": len(chunks),

@@ -136,3 +136,28 @@ def test_unreadable_header_exit_1(secchi_rec, tmp_path):
     garbage.write_bytes(b"\x00\x01 not a header")
     res = CliRunner().invoke(cli, _args(secchi_rec, tmp_path / "a.parquet", "--cam1", str(garbage)))
     assert res.exit_code == 1 and "junk.cih" in res.output
+
+
+def test_image_sequences_need_a_frame_rate(secchi_rec, tmp_path):
+    """TIFF frames have no frame rate: without --fps the run stops before tracking;
+    with it, the times are frame / fps."""
+    from aerodb.stereo.imageseq import write_image_sequence
+
+    for k, src in ((1, secchi_rec.cam1), (2, secchi_rec.cam2)):
+        write_image_sequence(open_recording(src).frames(0, 6), tmp_path / f"seq{k}")
+    args = _args(
+        secchi_rec,
+        tmp_path / "a.csv",
+        "--cam1",
+        str(tmp_path / "seq1"),
+        "--cam2",
+        str(tmp_path / "seq2"),
+    )
+    res = CliRunner().invoke(cli, args)
+    assert res.exit_code == 1 and "frame rate is unknown" in res.output
+    res = CliRunner().invoke(cli, [*args, "--fps", "2000"])
+    assert res.exit_code == 0, res.output
+    table = read_attitude(tmp_path / "a.csv")
+    np.testing.assert_allclose(table["t_s"], np.arange(6) / 2000.0)
+    truth = read_attitude(secchi_rec.truth).iloc[:6]
+    assert np.abs(table["pitch_deg"] - truth["pitch_deg"]).max() < 0.02

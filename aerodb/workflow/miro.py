@@ -130,8 +130,13 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
         truth = _truth(recipe, flow, ref)
     else:
         cam1, cam2, calibration, layout = test.cam1, test.cam2, test.calibration, test.layout
-    mraw_files = [p.with_suffix(".mraw") for p in (cam1, cam2) if p.with_suffix(".mraw").exists()]
-    inputs = hash_inputs([cam1, cam2, *mraw_files, calibration, layout])
+    if synthetic is not None:
+        # rendering is deterministic (seeded per frame): the recipe identifies the files,
+        # no need to hash hundreds of MB of rendered frames
+        inputs = {"recipe": cache.key("miro-render", {}, synthetic.recipe.to_mapping())}
+    else:
+        mraw = [p.with_suffix(".mraw") for p in (cam1, cam2) if p.with_suffix(".mraw").exists()]
+        inputs = hash_inputs([cam1, cam2, *mraw, calibration, layout])
     params = {"frames": test.frames, "test": test.name}
 
     def do_track() -> Any:

@@ -165,14 +165,21 @@ def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTes
         times[key] = None if v is None else float(v)
     if synthetic is None and "calibration" not in data:
         raise _err(where, "recordings need a 'calibration' file")
-    if "layout" not in data:
-        raise _err(where, "missing key 'layout' (the marker layout file)")
+    if synthetic is None and "layout" not in data:
+        raise _err(where, "recordings need a 'layout' file (the marker layout)")
+    if synthetic is not None:
+        if "calibration" in data or "layout" in data:
+            raise _err(where, "a synthetic recipe renders its own calibration and layout: "
+                              "remove 'calibration' and 'layout'")
+        from ..stereo.recipe import SyntheticRecipe
+
+        SyntheticRecipe.from_mapping(synthetic, where=f"{where} synthetic")  # fail early
     return MiroTest(
         name=data["name"],
         markers=markers,
         calibration=_file(base, data["calibration"], where, "calibration")
         if "calibration" in data else None,
-        layout=_file(base, data["layout"], where, "layout"),
+        layout=_file(base, data["layout"], where, "layout") if "layout" in data else None,
         cam1=_file(base, data["cam1"], where, "cam1") if "cam1" in data else None,
         cam2=_file(base, data["cam2"], where, "cam2") if "cam2" in data else None,
         frames=frames,

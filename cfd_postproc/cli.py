@@ -201,29 +201,47 @@ def integrate(path, fmt, time_, patches, p_ref, ref_point, mach, p_inf, t_inf, q
 @click.option("--p-inf", type=float, help="Free-stream static pressure [Pa].")
 @click.option("--t-inf", type=float, help="Free-stream static temperature [K].")
 @click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path),
-              help="Write the profiles to this CSV (default: print it).")
+              help="Write the profiles to this CSV (default: print it, unless --coefficients).")
+@click.option("--coefficients", is_flag=True,
+              help="Also estimate CX, CN, Cm from the profiles (the profile method) and, for a "
+                   "surface, compare with its integration per patch. Needs --d and the flow.")
+@click.option("--ref-point", default="0,0,0", show_default=True,
+              help="Moment reference point X,Y,Z [m] for --coefficients.")
+@click.option("--p-ref", type=float, help="Reference pressure [Pa] (default p∞).")
+@click.option("--cavity-patches", default="", help="Patches of cavity walls (inner walls).")
+@click.option("--fin-patches", default="",
+              help="Patches that are not bodies of revolution (left out of the profile method).")
+@click.option("--json", "as_json", is_flag=True, help="With --coefficients: print JSON.")
 @_handle_errors
 def profiles(paths, fmt, patches, roll_deg, nose, nose_axis, up_axis, d_m, mach, p_inf, t_inf,
-             out):
+             out, coefficients, ref_point, p_ref, cavity_patches, fin_patches, as_json):
     """Upper, lower and base wall-pressure profiles in the inclination plane.
 
     Surfaces are cut by the plane through the axis at --roll-deg; exported
-    line samples (OpenFOAM sets, Fluent XY plots) are read and, where they
-    carry point coordinates, split into upper and lower.  The CSV has one row
+    line samples (OpenFOAM sets, Fluent XY plots) are read and located on the
+    body (upper/lower along the wall, or across a disc).  The CSV has one row
     per sample: label, side, coordinate, x_m, p_pa, the point, its radius and,
     given --d and the free stream, x_over_d, p_over_pinf and cp.
+
+    With --coefficients the profile method estimates CX, CN and Cm from the
+    profiles (assumptions printed with the result: cos φ pressure law, wall of
+    revolution, discs for base and cavity bottom, no viscous force); for a
+    surface the integration of the same surface is printed beside it, per
+    patch, with the differences (fins: not captured by the profile method).
 
     \b
     Example:
       cfd-postproc profiles walls.vtk --d 0.04 --mach 2 --p-inf 51122 --t-inf 166.7 \\
           --out profiles.csv
+      cfd-postproc profiles walls.vtk --d 0.04 --mach 2 --p-inf 51122 --t-inf 166.7 \\
+          --coefficients --ref-point 0.135,0,0 --fin-patches fins
     """
     import pandas as pd
 
     from . import io
     from .coefficients import BodyAxes
     from .flow import FreeStream
-    from .profiles import inclination_plane_profiles, split_upper_lower
+    from .profiles import classify_exported, inclination_plane_profiles
 
     axes = BodyAxes(_vector(nose_axis, "--nose-axis"), _vector(up_axis, "--up-axis"))
     nose_m = _vector(nose, "--nose")
@@ -234,18 +252,19 @@ def profiles(paths, fmt, patches, roll_deg, nose, nose_axis, up_axis, d_m, mach,
             raise click.UsageError("--mach, --p-inf and --t-inf go together")
         fs = FreeStream.from_static(mach, p_inf, t_inf)
     patch_list = [p.strip() for p in patches.split(",")] if patches else None
+    if coefficients and (d_m is None or fs is None):
+        raise click.UsageError("--coefficients needs --d and --mach/--p-inf/--t-inf")
     found = []
+    surfaces = []
     for path in paths:
         if io.format_info(io.detect_format(path)).kind == "profiles":
             for prof in io.read_profiles(path):
-                if prof.points is not None and prof.side == "unknown":
-                    found.extend(split_upper_lower(prof, axes=axes, nose_m=nose_m, roll_rad=roll))
-                else:
-                    found.append(prof)
+                found.extend(classify_exported(prof, axes=axes, nose_m=nose_m, roll_rad=roll))
         else:
-            surface = io.read_surface(path, format=fmt)
+            surface = io.read_surface(path, format=fmt, patches=patch_list)
+            surfaces.append(surface)
             found.extend(inclination_plane_profiles(surface, axes=axes, nose_m=nose_m,
-                                                    roll_rad=roll, patches=patch_list))
+                                                    roll_rad=roll))
     frames = []
     for prof in found:
         df = pd.DataFrame({"label": prof.label, "side": prof.side, "coordinate": prof.coordinate,
@@ -261,11 +280,53 @@ def profiles(paths, fmt, patches, roll_deg, nose, nose_axis, up_axis, d_m, mach,
             df["cp"] = (df["p_pa"] - fs.p) / fs.q
         frames.append(df)
     table = pd.concat(frames, ignore_index=True)
-    if out is None:
-        click.echo(table.to_csv(index=False), nl=False)
-    else:
+    if out is not None:
         table.to_csv(out, index=False)
         click.echo(f"{len(found)} profiles, {len(table)} samples -> {out}", err=True)
+    elif not coefficients:
+        click.echo(table.to_csv(index=False), nl=False)
+    if coefficients:
+        _profile_coefficients(found, surfaces, fs=fs, d_m=d_m, axes=axes, nose_m=nose_m,
+                              ref_point=_vector(ref_point, "--ref-point"),
+                              p_ref=fs.p if p_ref is None else p_ref,
+                              cavity=[c for c in cavity_patches.split(",") if c],
+                              fins=[f for f in fin_patches.split(",") if f], as_json=as_json)
+
+
+def _profile_coefficients(found, surfaces, *, fs, d_m, axes, nose_m, ref_point, p_ref, cavity,
+                          fins, as_json):
+    """Print the profile method's estimate and, for one surface, the per-patch comparison."""
+    from .coefficients import ReferenceValues, body_coefficients
+    from .integrate import integrate_pressure
+    from .profile_method import compare_methods, estimate_from_profiles
+
+    reference = ReferenceValues(d_m, None, ref_point)
+    est = estimate_from_profiles(found, q_pa=fs.q, reference=reference, axes=axes, nose_m=nose_m,
+                                 p_ref=p_ref, cavity_patches=cavity, excluded_patches=fins)
+    doc = {"profile_method": est.to_dict(), "reference": reference.to_dict(),
+           "q_pa": fs.q, "p_ref_pa": p_ref}
+    table = None
+    if len(surfaces) == 1:
+        res = integrate_pressure(surfaces[0], p_ref=p_ref, ref_point=ref_point)
+        per = {k: body_coefficients(v, q_pa=fs.q, reference=reference, axes=axes)
+               for k, v in res.patches.items()}
+        table = compare_methods(per, est)
+        doc["comparison"] = [{"patch": i, **{k: (None if isinstance(v, float) and v != v else v)
+                                             for k, v in row.items()}}
+                             for i, row in table.iterrows()]
+    if as_json:
+        click.echo(json.dumps(doc, indent=2))
+        return
+    click.echo("Profile method (about " + ",".join(f"{v:g}" for v in ref_point) + " m):")
+    click.echo(f"  CX = {est.cx:.6g}   CN = {est.cn:.6g}   Cm = {est.cm:.6g}")
+    for name, (cx, cn, cm) in est.parts.items():
+        click.echo(f"    {name:<20} CX {cx:10.5f}  CN {cn:10.5f}  Cm {cm:10.5f}")
+    click.echo("  assumptions:")
+    for a in est.assumptions:
+        click.echo(f"    - {a}")
+    if table is not None:
+        click.echo("Surface integration vs profile method, per patch:")
+        click.echo(table.to_string(float_format=lambda v: f"{v:.5f}"))
 
 
 @cli.command()

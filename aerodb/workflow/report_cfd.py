@@ -58,6 +58,13 @@ def add_cfd_sections(
                                                       "cm_alpha_cg")]
     report.table(table, "Coefficients per configuration, differences to the baseline in %, "
                         "and reference values. '[profiles]' columns: the profile method.")
+    from cfd_postproc.profile_method import ASSUMPTIONS
+
+    report.paragraph("The profile method (coefficients from the upper and lower inclination-"
+                     "plane profiles alone) assumes: " + "; ".join(ASSUMPTIONS) + ". Parts "
+                     "that are not bodies of revolution (fins) are not captured by it: their "
+                     "share is the difference to the surface integration, per patch below.",
+                     note=True)
     for name, ca in analysis.configurations.items():
         report.heading(f"Configuration '{name}'", 3)
         if ca.configuration.solver:

@@ -88,6 +88,20 @@ def add_miro_sections(report: Report, case: StudyCase, miro: MiroResult) -> None
     report.table(pd.DataFrame(rows), "Per test, pooled (mean of the tests, t-interval) and "
                                      "joint fit (shared Cmα, Cmq); published values beside "
                                      "(pooled row: free flight)", index=False)
+    prov = []
+    for t in miro.tests:
+        if t.synthetic is not None:
+            prov.append({"test": t.test.name, "input": "recipe (case.toml) -> recipe.json",
+                         "file": str(t.synthetic.recipe_file),
+                         "sha256": "(keyed by the recipe: " + next(iter(t.inputs.values()))[:16]
+                         + "…)"})
+        for f, h in t.inputs.items():
+            if f != "recipe":
+                prov.append({"test": t.test.name, "input": "", "file": f, "sha256": h})
+        prov.append({"test": t.test.name, "input": "software",
+                     "file": t.identification.provenance.software, "sha256": ""})
+    report.table(pd.DataFrame(prov), "MiRo inputs (recordings or recipes, attitude tables) "
+                                     "with their SHA-256", index=False)
     for t in miro.tests:
         tab = t.attitude
         tt = tab["t_s"].to_numpy()

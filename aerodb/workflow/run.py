@@ -162,9 +162,15 @@ def run_study(
     progress : callable, optional
         Called with a short text before each step.
     """
-    say = progress or (lambda _msg: None)
-    timings: dict[str, float] = {}
+    log: list[str] = []
     t0 = time.perf_counter()
+
+    def say(msg: str) -> None:
+        log.append(f"{time.perf_counter() - t0:8.2f} s  {msg}")
+        if progress is not None:
+            progress(msg)
+
+    timings: dict[str, float] = {}
     case = load_study_case(case_path)
     out = Path(out_dir) if out_dir is not None else Path("reports") / case.name
     cache = StepCache(Path(cache_dir) if cache_dir is not None else out / ".cache")
@@ -229,6 +235,12 @@ def run_study(
                           db_url)
     timings["report"] = time.perf_counter() - t
     timings["total"] = time.perf_counter() - t0
+    say(f"done: commit {result.head.id if result.head else '-'}"
+        + (" (new)" if result.created else " (no change)"))
+    steps = [f"step {s.step}: {'computed' if s.computed else 'cached'} {s.seconds:.2f} s"
+             for s in cache.log]
+    (out / "run.log").write_text("\n".join(log + steps) + "\n")
+    paths["log"] = out / "run.log"
     return StudyResult(case, analysis, miro, result, regressions, paths, list(cache.log), timings)
 
 

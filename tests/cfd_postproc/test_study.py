@@ -108,3 +108,21 @@ def test_profiles_cli_writes_csv(synthetic_case, tmp_path):
     expect = FS.p + up[["px_m", "py_m", "pz_m"]].to_numpy() @ g
     np.testing.assert_allclose(up["p_pa"], expect, rtol=1e-6)  # float32 points in VTK files
     np.testing.assert_allclose(df["x_over_d"], df["x_m"] / D)
+
+
+def test_profiles_cli_coefficients_by_both_methods(synthetic_case):
+    path = synthetic_case / "aoa2.vtk"
+    res = CliRunner().invoke(cli, ["profiles", str(path), "--format", "vtk", "--d", str(D),
+                                   "--mach", "2", "--p-inf", "51122", "--t-inf", "166.7",
+                                   "--coefficients", "--ref-point", f"{X_CG},0,0", "--json"])
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.stdout)
+    _, cn, cm = _exact(math.radians(2.0), X_CG)
+    pm = doc["profile_method"]
+    assert pm["CN"] == pytest.approx(cn, rel=2e-2)  # a 24-gon cut: discretisation error only
+    assert "cos(phi)" in pm["assumptions"][0]
+    total = [r for r in doc["comparison"] if r["patch"] == "total"][0]
+    assert total["CN_surface"] == pytest.approx(cn, rel=1e-9)
+    assert total["CN_diff"] == pytest.approx(pm["CN"] - total["CN_surface"])
+    usage = CliRunner().invoke(cli, ["profiles", str(path), "--coefficients"])
+    assert usage.exit_code == 2 and "--coefficients needs" in usage.output

@@ -18,6 +18,7 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
+from dataclasses import replace
 
 import numpy as np
 import pyvista as pv
@@ -61,8 +62,12 @@ def main() -> None:
     vtk_mesh = surface.to_pyvista()
     print(f"surface: {surface.n_faces:,} triangles, {surface.n_points:,} points, point pressure")
 
-    t_ours, res = _median_time(lambda: integrate_pressure(surface, check=False), args.repeat)
-    t_ours_chk, _ = _median_time(lambda: integrate_pressure(surface, check=True), args.repeat)
+    # a fresh Surface each time (dataclasses.replace drops its cached face-area magnitudes),
+    # so every timing includes all the work a first integration does
+    t_ours, res = _median_time(lambda: integrate_pressure(replace(surface), check=False),
+                               args.repeat)
+    t_ours_chk, _ = _median_time(lambda: integrate_pressure(replace(surface), check=True),
+                                 args.repeat)
 
     def vtk_prepare():
         cell = vtk_mesh.point_data_to_cell_data(pass_point_data=False)

@@ -27,8 +27,10 @@ orientation is checked first (:mod:`cfd_postproc.orientation`).
 
 from __future__ import annotations
 
+import os
 import warnings
-from collections.abc import Iterable, Mapping
+from collections.abc import Callable, Iterable, Mapping
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -188,6 +190,7 @@ def triangulate(offsets: NDArray, connectivity: NDArray) -> tuple[NDArray, NDArr
 
 
 _CHUNK = 1 << 14  # faces per block: keeps the temporaries in cache (measured, bench/)
+_THREADS = min(4, os.cpu_count() or 1)  # numpy releases the GIL in the block arithmetic
 
 
 def _accumulate(ids: NDArray, n: int, out: NDArray, *columns: NDArray) -> None:
@@ -200,13 +203,33 @@ def _accumulate(ids: NDArray, n: int, out: NDArray, *columns: NDArray) -> None:
             out[:, k] += np.bincount(ids, weights=col, minlength=n)
 
 
+def _blocks(n_items: int, n_p: int, block: Callable[[slice, NDArray, NDArray], None]):
+    """Run ``block(slice, force_out, moment_out)`` over cache-sized blocks, on threads.
+
+    Each block writes its own partial sums; they are added in block order, so the
+    result does not depend on the number of threads.
+    """
+    starts = range(0, n_items, _CHUNK)
+    parts = np.zeros((len(starts), 2, n_p, 3))
+
+    def run(k_s: tuple[int, int]) -> None:
+        k, s = k_s
+        block(slice(s, s + _CHUNK), parts[k, 0], parts[k, 1])
+
+    if _THREADS > 1 and len(starts) > 1:
+        with ThreadPoolExecutor(_THREADS) as pool:
+            list(pool.map(run, enumerate(starts)))
+    else:
+        for item in enumerate(starts):
+            run(item)
+    return parts[:, 0].sum(axis=0), parts[:, 1].sum(axis=0)
+
+
 def _cell_loads(surface: Surface, p_ref: float, ref: NDArray, n_p: int) -> tuple[NDArray, NDArray]:
     """Per-patch sums of (p − p_ref) S_f and (c_f − x_ref) × that, in cache-sized blocks."""
     dp = surface.absolute_pressure() - p_ref
-    force = np.zeros((n_p, 3))
-    moment = np.zeros((n_p, 3))
-    for s in range(0, surface.n_faces, _CHUNK):
-        blk = slice(s, s + _CHUNK)
+
+    def block(blk: slice, force: NDArray, moment: NDArray) -> None:
         a = surface.face_areas[blk]
         c = surface.face_centres[blk] - ref
         d = dp[blk]
@@ -215,7 +238,8 @@ def _cell_loads(surface: Surface, p_ref: float, ref: NDArray, n_p: int) -> tuple
         ids = surface.patch_ids[blk]
         _accumulate(ids, n_p, force, fx, fy, fz)
         _accumulate(ids, n_p, moment, cy * fz - cz * fy, cz * fx - cx * fz, cx * fy - cy * fx)
-    return force, moment
+
+    return _blocks(surface.n_faces, n_p, block)
 
 
 def _point_loads(surface: Surface, p_ref: float, ref: NDArray, n_p: int) -> tuple[NDArray, NDArray]:
@@ -230,15 +254,14 @@ def _point_loads(surface: Surface, p_ref: float, ref: NDArray, n_p: int) -> tupl
         face_of = None
     else:
         tris, face_of = triangulate(surface.offsets, surface.connectivity)
-    rel = surface.points - ref
-    px, py, pz = (np.ascontiguousarray(rel[:, k]) for k in range(3))
-    t_all = np.ascontiguousarray(tris.T)
+    pts = surface.points
+    px, py, pz = (pts[:, k] - ref[k] for k in range(3))  # contiguous, relative to x_ref
+    t_all = tris.T  # a view: gathering with strided index arrays costs nothing extra
     dp = surface.absolute_pressure() - p_ref
     ids_all = surface.patch_ids if face_of is None else surface.patch_ids[face_of]
-    force = np.zeros((n_p, 3))
-    moment = np.zeros((n_p, 3))
-    for s in range(0, t_all.shape[1], _CHUNK):
-        t0, t1, t2 = t_all[0, s : s + _CHUNK], t_all[1, s : s + _CHUNK], t_all[2, s : s + _CHUNK]
+
+    def block(blk: slice, force: NDArray, moment: NDArray) -> None:
+        t0, t1, t2 = t_all[0, blk], t_all[1, blk], t_all[2, blk]
         ax, ay, az = px[t0], py[t0], pz[t0]
         bx, by, bz = px[t1], py[t1], pz[t1]
         cx, cy, cz = px[t2], py[t2], pz[t2]
@@ -253,9 +276,11 @@ def _point_loads(surface: Surface, p_ref: float, ref: NDArray, n_p: int) -> tupl
         qx = ax * pa + bx * pb + cx * pc
         qy = ay * pa + by * pb + cy * pc
         qz = az * pa + bz * pb + cz * pc
-        ids = ids_all[s : s + _CHUNK]
+        ids = ids_all[blk]
         _accumulate(ids, n_p, force, ex * ps, ey * ps, ez * ps)
         _accumulate(ids, n_p, moment, qy * ez - qz * ey, qz * ex - qx * ez, qx * ey - qy * ex)
+
+    force, moment = _blocks(t_all.shape[1], n_p, block)
     return force / 6.0, moment / 24.0
 
 

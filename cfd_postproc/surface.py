@@ -25,6 +25,7 @@ from __future__ import annotations
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field, replace
+from functools import cached_property
 from typing import Any, Literal
 
 import numpy as np
@@ -449,10 +450,11 @@ class Surface:
         """Whether points and polygons are known."""
         return self.points is not None
 
-    @property
+    @cached_property
     def face_area_magnitudes(self) -> NDArray:
-        """Face areas |S_f| [m²]."""
-        return np.linalg.norm(self.face_areas, axis=1)
+        """Face areas |S_f| [m²] (computed once)."""
+        a = self.face_areas
+        return np.sqrt(np.einsum("ij,ij->i", a, a))
 
     @property
     def area(self) -> float:

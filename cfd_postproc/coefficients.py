@@ -435,6 +435,7 @@ class SweepResult:
         """JSON-ready form."""
         return {
             "alpha_deg": np.degrees(self.alpha_rad).tolist(),
+            "alpha_rad": self.alpha_rad.tolist(),
             "CX": self.cx.tolist(),
             "CN": self.cn.tolist(),
             "Cm": self.cm.tolist(),

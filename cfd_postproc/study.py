@@ -188,11 +188,15 @@ class CaseAnalysis:
         """JSON-ready form (``cfd-postproc sweep --json``)."""
         model = self.case.model
         out = {
+            "format": "cfd_postproc.sweep",
             "case": self.case.name,
             "title": self.case.title,
+            "case_dir": str(self.case.path.parent.resolve()),
             "model": {
                 "name": model.name,
                 "d_m": model.d_m,
+                "length_m": model.length_m,
+                "notes": model.notes,
                 "area_m2": model.reference.area_m2,
                 "cg_m": model.cg_m.tolist(),
                 "base_m": model.base_m.tolist(),
@@ -224,6 +228,10 @@ class CaseAnalysis:
                 "profile_summary": ca.profile_summary(),
                 "sweep_cg": ca.sweep.to_dict(),
                 "sweep_base": ca.sweep_base.to_dict(),
+                "profile_sweep_cg": None if ca.profile_sweep is None
+                else ca.profile_sweep.to_dict(),
+                "profile_sweep_base": None if ca.profile_sweep_base is None
+                else ca.profile_sweep_base.to_dict(),
                 "patch_sweeps": {
                     k: {"cx0": v.cx0, "cn_alpha": v.cn_alpha, "cm_alpha": v.cm_alpha}
                     for k, v in ca.patch_sweeps.items()

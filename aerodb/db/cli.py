@@ -98,7 +98,7 @@ def _commit_line(c: Commit, tags: Sequence[str] = ()) -> str:
 @click.pass_context
 @_safe
 def init_cmd(ctx: click.Context, as_json: bool) -> None:
-    r"""Create the database, or migrate its schema to this version of aerodb.
+    """Create the database, or migrate its schema to this version of aerodb.
 
     Safe to run again: an up-to-date database is left as it is.
 
@@ -122,6 +122,35 @@ def init_cmd(ctx: click.Context, as_json: bool) -> None:
         )
 
 
+def _identify_context(
+    case_path: str | None,
+    model_name: str | None,
+    variant: str | None,
+    cg_x_m: float | None,
+    facility: str,
+    no_pooled: bool,
+) -> dict[str, Any]:
+    """Keyword arguments of records_from_identify from --case or --model."""
+    from .records import Configuration
+
+    common: dict[str, Any] = {"facility": facility, "include_pooled": not no_pooled}
+    if model_name:
+        conf = Configuration(model=model_name, variant=variant or "cavity", cg_x_m=cg_x_m,
+                             cg_datum=None if cg_x_m is None else "base")
+        return {"configuration": conf, "moment_ref_x_m": cg_x_m,
+                "moment_ref_datum": None if cg_x_m is None else "base", **common}
+    from ..workflow.records import case_configuration
+    from ..workflow.studycase import load_study_case
+
+    case = load_study_case(case_path)
+    m = case.cfd.model
+    conf = case_configuration(case.cfd, variant or case.miro_variant)
+    # The flow and d, S come from each test's provenance: they are what the
+    # coefficients were computed with; the case only says what was tested.
+    return {"configuration": conf, "moment_ref_x_m": m.x_from_base_m(m.cg_m),
+            "moment_ref_datum": "base", **common}
+
+
 # ---------------------------------------------------------------- ingest
 @click.command("ingest")
 @click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
@@ -129,13 +158,52 @@ def init_cmd(ctx: click.Context, as_json: bool) -> None:
 @click.option(
     "--author", default=None, help="Commit author [default: $AERODB_AUTHOR or the login name]."
 )
+@click.option(
+    "--case",
+    "case_path",
+    type=click.Path(exists=True),
+    help="Case folder or case.toml: the model (name, CG, geometry) of identification results.",
+)
+@click.option("--model", "model_name", help="Model name of identification results (no --case).")
+@click.option(
+    "--variant",
+    help="Variant the identification results were measured on "
+    "[default: the case's [miro] variant, else cavity].",
+)
+@click.option(
+    "--cg-x",
+    "cg_x_m",
+    type=float,
+    help="Rotation point (CG) as distance from the base [m], with --model.",
+)
+@click.option(
+    "--facility",
+    default="MiRo rig",
+    show_default=True,
+    help="Facility of identification results.",
+)
+@click.option(
+    "--no-pooled",
+    is_flag=True,
+    help="Ingest the tests of identification results, not their pooled and joint estimates.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 @click.pass_context
 @_safe
 def ingest_cmd(
-    ctx: click.Context, files: tuple[str, ...], message: str, author: str | None, as_json: bool
+    ctx: click.Context,
+    files: tuple[str, ...],
+    message: str,
+    author: str | None,
+    case_path: str | None,
+    model_name: str | None,
+    variant: str | None,
+    cg_x_m: float | None,
+    facility: str,
+    no_pooled: bool,
+    as_json: bool,
 ) -> None:
-    r"""Add values from files (CSV, TOML, JSON, DAVE-ML) in one commit.
+    """Add values from files (CSV, TOML, JSON, DAVE-ML) in one commit.
 
     All files go into one commit, or none: a file that does not parse, an
     unknown coefficient, a missing unit or reference point, or two conflicting
@@ -143,13 +211,31 @@ def ingest_cmd(
     already stored as given add nothing; when nothing changes, no commit is
     made (exit 0).
 
+    JSON files may be aerodb.records documents (aerodb export), CFD results
+    (cfd-postproc sweep --json: self-describing) or identification results
+    (aerodb identify --json: flow and reference values inside, but not the
+    model: give --case, or --model and --variant).
+
     \b
-    Example:
+    Examples:
       aerodb ingest cases/drev_isl_m2/reference/*.toml -m "Paper Tables 1 and 2"
+      cfd-postproc sweep cases/drev_isl_m2 --json > sweep.json
+      aerodb ingest sweep.json -m "OpenFOAM sweep"
+      aerodb identify test2.parquet --case cases/drev_isl_m2/case.toml --json > id.json
+      aerodb ingest id.json --case cases/drev_isl_m2 -m "MiRo test 2"
     """
+    if model_name and case_path:
+        raise click.UsageError("give --case or --model, not both")
+    if cg_x_m is not None and not model_name:
+        raise click.UsageError("--cg-x goes with --model (a case gives its CG)")
+    identify = None
+    if case_path or model_name:
+        identify = run_safely(
+            _identify_context, case_path, model_name, variant, cg_x_m, facility, no_pooled
+        )
     records = []
     for f in files:
-        records += read_records(f)
+        records += read_records(f, identify=identify)
     with _db(ctx) as db:
         bar = None
         last = 0
@@ -257,7 +343,7 @@ def _filters(**kw: Any) -> dict[str, Any]:
 def query_cmd(
     ctx: click.Context, as_of: str | None, fmt: str, as_json: bool, **filters: Any
 ) -> None:
-    r"""Show values as of a commit, filtered by coefficient, configuration, variant, source, Mach.
+    """Show values as of a commit, filtered by coefficient, configuration, variant, source, Mach.
 
     ``--format csv`` and ``json`` print the files ``aerodb ingest`` reads.
 
@@ -301,7 +387,7 @@ def query_cmd(
 @click.pass_context
 @_safe
 def log_cmd(ctx: click.Context, max_count: int | None, as_json: bool) -> None:
-    r"""List the commits, newest first, with their tags and counts of added/removed values.
+    """List the commits, newest first, with their tags and counts of added/removed values.
 
     \b
     Example:
@@ -354,7 +440,7 @@ def diff_cmd(
     as_json: bool,
     **filters: Any,
 ) -> None:
-    r"""Values added, removed and changed between REF_A and REF_B, with their deltas.
+    """Values added, removed and changed between REF_A and REF_B, with their deltas.
 
     REF is a commit id (or 4+ leading hex digits), a tag, HEAD, HEAD~N or an ISO
     time.  With --atol/--rtol, value changes within the tolerance are counted but
@@ -403,7 +489,7 @@ def diff_cmd(
 def tag_cmd(
     ctx: click.Context, name: str | None, ref: str, message: str, author: str | None, as_json: bool
 ) -> None:
-    r"""Name commit REF (default HEAD) NAME; without NAME, list the tags.  Tags never move.
+    """Name commit REF (default HEAD) NAME; without NAME, list the tags.  Tags never move.
 
     \b
     Example:
@@ -440,7 +526,7 @@ def tag_cmd(
 def revert_cmd(
     ctx: click.Context, ref: str, message: str, author: str | None, as_json: bool
 ) -> None:
-    r"""Undo the changes of commit REF in a new commit (history is kept).
+    """Undo the changes of commit REF in a new commit (history is kept).
 
     Refused, with the values named, when a later commit changed the same values.
 
@@ -476,7 +562,7 @@ def revert_cmd(
 @click.pass_context
 @_safe
 def export_cmd(ctx: click.Context, fmt: str, as_of: str | None, out: str, as_json: bool) -> None:
-    r"""Write the values as of a commit to CSV, JSON or DAVE-ML (tables, provenance, checkData).
+    """Write the values as of a commit to CSV, JSON or DAVE-ML (tables, provenance, checkData).
 
     Every format reads back with ``aerodb ingest`` (DAVE-ML: .dml or .xml).
 
@@ -510,7 +596,7 @@ def export_cmd(ctx: click.Context, fmt: str, as_of: str | None, out: str, as_jso
 @click.pass_context
 @_safe
 def regress_cmd(ctx: click.Context, reference: str, as_of: str | None, as_json: bool) -> None:
-    r"""Compare database values with a reference table; exit 1 when any is out of tolerance.
+    """Compare database values with a reference table; exit 1 when any is out of tolerance.
 
     REFERENCE is a TOML reference table with a [regress] section (tolerances per
     coefficient, which database values to compare); see aerodb/db/regress.py.

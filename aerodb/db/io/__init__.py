@@ -8,22 +8,30 @@ module                    format                                  direction
 :mod:`.json_records`      ``aerodb.records`` JSON                 read, write
 :mod:`.daveml`            DAVE-ML gridded tables + checkData      read, write
 :mod:`.identify_json`     ``aerodb identify --json`` results      read (adapter)
+:mod:`.sweep_json`        ``cfd-postproc sweep --json`` results   read (adapter)
 ========================  =====================================  ==================
 
-:func:`read_records` picks the reader by file suffix.
+:func:`read_records` picks the reader by file suffix and, for JSON, by content:
+an ``aerodb.records`` document, a CFD sweep (self-describing) or an
+identification result (which needs the configuration it was measured on:
+``identify=`` the keyword arguments of :func:`records_from_identify`).
 """
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from pathlib import Path
+from typing import Any
 
 from ...errors import RecordFileError
 from ..records import CoefficientRecord
+from ._text import load_json
 from .csv_records import read_csv, write_csv
 from .daveml import read_daveml, verify_checkdata, write_daveml
 from .identify_json import records_from_identify
+from .json_records import FORMAT as RECORDS_FORMAT
 from .json_records import read_json, write_json
+from .sweep_json import is_sweep_document, records_from_sweep
 from .toml_tables import ReferenceTable, read_toml
 
 __all__ = [
@@ -35,6 +43,7 @@ __all__ = [
     "read_records",
     "read_toml",
     "records_from_identify",
+    "records_from_sweep",
     "verify_checkdata",
     "write_csv",
     "write_daveml",
@@ -51,17 +60,46 @@ READERS: dict[str, Callable[[Path], list[CoefficientRecord]]] = {
 """Reader per file suffix (lower case)."""
 
 
-def read_records(path: str | Path) -> list[CoefficientRecord]:
-    """Read the records of a file, by its suffix (see :data:`READERS`).
+def read_records(
+    path: str | Path, *, identify: Mapping[str, Any] | None = None
+) -> list[CoefficientRecord]:
+    """Read the records of a file, by its suffix (see :data:`READERS`) and JSON content.
+
+    Parameters
+    ----------
+    path : path
+        CSV, TOML, JSON or DAVE-ML file.  A JSON file is an ``aerodb.records``
+        document, a ``cfd-postproc sweep --json`` result or an ``aerodb identify
+        --json`` result.
+    identify : mapping, optional
+        Keyword arguments of :func:`records_from_identify` (at least
+        ``configuration``) for identification results, which do not say which
+        model and variant they were measured on.
 
     Raises
     ------
     RecordFileError
-        For a missing file or an unknown suffix, and whatever the reader raises.
+        For a missing file, an unknown suffix, an identification result
+        without ``identify``, and whatever the reader raises.
     """
     path = Path(path)
     if not path.is_file():
         raise RecordFileError(path, "no such file")
+    if path.suffix.lower() == ".json":
+        doc = load_json(path)
+        if isinstance(doc, dict) and doc.get("format") != RECORDS_FORMAT:
+            if is_sweep_document(doc):
+                return records_from_sweep(path)
+            if "tests" in doc or "pooled" in doc:
+                if identify is None:
+                    raise RecordFileError(
+                        path,
+                        "an identification result does not say which model and variant "
+                        "it was measured on",
+                        hint="give them: aerodb ingest --case CASE_DIR [--variant V], "
+                        "or --model NAME --variant V",
+                    )
+                return records_from_identify(path, **identify)
     reader = READERS.get(path.suffix.lower())
     if reader is None:
         raise RecordFileError(

@@ -3,12 +3,13 @@
 from __future__ import annotations
 
 import json
+import math
 from pathlib import Path
 from typing import Any
 
-from ...errors import RecordFileError
+from ...errors import IngestError, RecordFileError
 
-__all__ = ["load_json", "read_text"]
+__all__ = ["finite_number", "load_json", "read_text"]
 
 
 def read_text(path: str | Path, *, encoding: str = "utf-8") -> str:
@@ -28,3 +29,16 @@ def load_json(path: str | Path) -> Any:
         return json.loads(text)
     except json.JSONDecodeError as exc:
         raise RecordFileError(path, f"invalid JSON: {exc.msg}", line=exc.lineno) from None
+
+
+def finite_number(raw: Any, where: str, what: str) -> float | None:
+    """``raw`` as a finite float (``None`` stays ``None``); anything else is an IngestError."""
+    if raw is None:
+        return None
+    try:
+        x = float(raw)
+    except (TypeError, ValueError):
+        raise IngestError(f"{where}: {what} must be a number, got {raw!r}") from None
+    if not math.isfinite(x):
+        raise IngestError(f"{where}: {what} is not finite")
+    return x

@@ -3,15 +3,24 @@
 The identification output holds, per test and pooled, the quantities
 ``frequency_hz``, ``A_per_s``, ``B_rad_per_s``, ``cm_alpha`` and ``cm_q``, each
 either a number or an object ``{"value": ..., "sigma": ..., "ci95": [low, high]}``
-(flat ``cm_alpha_sigma`` / ``cm_alpha_ci95`` keys are accepted too)::
+(flat ``cm_alpha_sigma`` / ``cm_alpha_ci95`` keys are accepted too), and per
+test its provenance (see :class:`aerodb.identify.result.Provenance`)::
 
-    {"tests": [{"name": "test2", "frequency_hz": {...}, "cm_alpha": {...}, "cm_q": {...},
-                "inputs": [{"path": "...", "sha256": "..."}], "window_s": [0.02, 0.4]}, ...],
-     "pooled": {"cm_alpha": {...}, "cm_q": {...}}}
+    {"tests": [{"label": "test2", "frequency_hz": {...}, "cm_alpha": {...}, "cm_q": {...},
+                "provenance": {"source": "test2.parquet", "sha256": "...",
+                               "flow": {"mach": 2.0, "p_pa": 51122.0, "t_k": 166.7,
+                                        "re_per_m": ...},
+                               "reference": {"d_m": 0.04, "area_m2": ..., "iy_kg_m2": ...},
+                               "window": {...}, "method": {...}}}, ...],
+     "pooled": {"cm_alpha": {...}, "cm_q": {...}},
+     "joint": {"cm_alpha": {...}, "cm_q": {...}}}
 
-``tests`` may also be an object ``{name: entry}``.  The result carries no
-configuration, flow condition or reference values, so the caller supplies them
-(the case file has them).  Each test gives up to two records:
+``tests`` may also be an object ``{name: entry}``; a test is named by
+``name``, ``test`` or ``label``; ``inputs: [{path, sha256}]`` adds input files.
+The flow condition and the reference length and area come from each test's
+provenance (or from the caller); the *configuration* does not, so the caller
+supplies it (the case file has it: ``aerodb ingest --case``).  Each test gives
+up to two records:
 
 * ``Cmα`` (per radian, about the rotation point, i.e. ``moment_ref``);
 * ``Cmq+Cmα̇`` from ``cm_q``: in a fixed-pivot rig α̇ = q, so what Eq. 13 of
@@ -19,9 +28,11 @@ configuration, flow condition or reference values, so the caller supplies them
 
 with ``sigma`` as the uncertainty (kind ``sigma``) and the 95 % interval as
 ``ci95_low``/``ci95_high``, grade ``computed``, source kind ``wind_tunnel``,
-``test_number`` = the test's name (``"pooled"`` for the pooled estimate).  The
-frequency, A and B (with their uncertainties) and any other scalar fields of a
-test go to the provenance parameters, its input files to the provenance inputs.
+``test_number`` = the test's name (``"pooled"`` for the pooled estimate,
+``"joint"`` for the joint fit with shared Cmα and Cmq).  The frequency, A and
+B (with their uncertainties), the paper's FFT and log-decrement estimates, the
+fit window and method and any other scalar fields of a test go to the
+provenance parameters, its input files to the provenance inputs.
 """
 
 from __future__ import annotations
@@ -34,7 +45,7 @@ from typing import Any
 from ... import __version__
 from ...errors import IngestError, RecordFileError
 from ..records import CoefficientRecord, Condition, Configuration, InputFile, Provenance, Source
-from ._text import load_json
+from ._text import finite_number, load_json
 
 __all__ = ["QUANTITIES", "read_identify_json", "records_from_identify"]
 
@@ -88,23 +99,95 @@ def _tests(result: Mapping[str, Any]) -> list[tuple[str, Mapping[str, Any]]]:
             raise IngestError(f"tests[{i}] is not an object")
         name = t.get("name", t.get("test", t.get("label")))
         if name is None:
-            raise IngestError(f'tests[{i}]: no name (expected "name")')
+            raise IngestError(f'tests[{i}]: no name (expected "name" or "label")')
         out.append((str(name), t))
     return out
+
+
+def _conditions(
+    entry: Mapping[str, Any], where: str
+) -> tuple[Condition, float, float | None] | None:
+    """Condition, d and S of a test from its ``provenance`` (``flow``, ``reference``)."""
+    prov = entry.get("provenance")
+    if not isinstance(prov, Mapping) or not isinstance(prov.get("flow"), Mapping):
+        return None
+    flow, ref = prov["flow"], prov.get("reference") or {}
+    d = finite_number(ref.get("d_m"), where, "provenance.reference.d_m")
+    mach = finite_number(flow.get("mach"), where, "provenance.flow.mach")
+    if d is None or mach is None:
+        raise IngestError(
+            f"{where}: provenance.flow.mach and provenance.reference.d_m are needed "
+            "to place the values (or give the condition and reference length)"
+        )
+    re_m = finite_number(flow.get("re_per_m"), where, "provenance.flow.re_per_m")
+    cond = Condition(
+        mach=mach,
+        reynolds=None if re_m is None else re_m * d,
+        p_pa=finite_number(flow.get("p_pa"), where, "provenance.flow.p_pa"),
+        t_k=finite_number(flow.get("t_k"), where, "provenance.flow.t_k"),
+    )
+    return cond, d, finite_number(ref.get("area_m2"), where, "provenance.reference.area_m2")
+
+
+def _input_files(entry: Mapping[str, Any], where: str) -> list[InputFile]:
+    files = []
+    for f in entry.get("inputs", []) or []:
+        if isinstance(f, InputFile):
+            files.append(f)
+        elif isinstance(f, Mapping):
+            files.append(InputFile(f.get("path"), f.get("sha256")))
+        else:
+            raise IngestError(f"{where}: inputs must be a list of {{path, sha256}}")
+    prov = entry.get("provenance")
+    if isinstance(prov, Mapping) and prov.get("source"):
+        files.append(InputFile(str(prov["source"]), prov.get("sha256")))
+    return files
+
+
+def _parameters(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
+    """What the provenance keeps of a test besides its coefficients."""
+    params: dict[str, Any] = {}
+    for q in ("frequency_hz", "A_per_s", "B_rad_per_s"):
+        got = _quantity(entry, q, where)
+        if got is not None:
+            params[q] = {"value": got[0], "sigma": got[1], "ci95": got[2]}
+    skip = (*QUANTITIES, "name", "test", "label", "inputs", "parameters", "provenance")
+    for k, v in entry.items():
+        if k in skip or k.startswith(QUANTITIES):
+            continue
+        if (
+            isinstance(v, str | int | float | bool)
+            or v is None
+            or (isinstance(v, list) and all(isinstance(x, int | float | str) for x in v))
+        ):
+            params[k] = v
+    for k in ("paper_estimates", "fit", "planarity"):
+        if isinstance(entry.get(k), Mapping):
+            params[k] = dict(entry[k])
+    prov = entry.get("provenance")
+    if isinstance(prov, Mapping):
+        for k in ("window", "method", "flow", "reference", "normalisation", "software"):
+            if prov.get(k) not in (None, {}, ""):
+                params[k] = prov[k]
+    extra = entry.get("parameters")
+    if isinstance(extra, Mapping):
+        params.update(extra)
+    return params
 
 
 def records_from_identify(
     result: Mapping[str, Any] | str | Path,
     *,
     configuration: Configuration,
-    condition: Condition,
-    ref_length_m: float,
+    condition: Condition | None = None,
+    ref_length_m: float | None = None,
     ref_area_m2: float | None = None,
     moment_ref: str = "cg",
     moment_ref_x_m: float | None = None,
     moment_ref_datum: str | None = None,
     facility: str = "",
     citation: str = "",
+    note: str = "",
     program: str = "aerodb.identify",
     program_version: str = __version__,
     include_pooled: bool = True,
@@ -117,72 +200,106 @@ def records_from_identify(
     ----------
     result : mapping or path
         The parsed JSON or its file.
-    configuration, condition : Configuration, Condition
-        What was tested at which flow (the case's values).
-    ref_length_m : float
-        Reference length d [m].
-    ref_area_m2 : float, optional
-        Reference area [m²]; default πd²/4.
+    configuration : Configuration
+        What was tested (the identification does not know it).
+    condition : Condition, optional
+        The flow; default: each test's ``provenance.flow`` (Mach, p, T and the
+        Reynolds number on d from ``re_per_m``).  The pooled and joint estimates
+        take the tests' common condition.
+    ref_length_m, ref_area_m2 : float, optional
+        Reference length d [m] and area [m²]; default: each test's
+        ``provenance.reference`` (area πd²/4 when neither gives it).
     moment_ref, moment_ref_x_m, moment_ref_datum
         The rotation point, about which the rig measures the moment.
-    facility, citation, program, program_version : str
-        Source fields.
+    facility, citation, note, program, program_version : str
+        Source fields and a note on every record.
     include_pooled : bool
-        Also return the pooled estimate (``test_number = "pooled"``).
+        Also return the pooled (``test_number = "pooled"``, when there are
+        several tests) and joint-fit (``"joint"``) estimates when the result
+        has them.
     inputs : sequence of InputFile
         Files common to every test (added to each test's own inputs).
     parameters : mapping, optional
         Parameters common to every test (e.g. Iy, the flow basis).
+
+    Raises
+    ------
+    IngestError
+        No flow or reference length for a test; pooled estimates over tests at
+        different conditions (ingest those with ``include_pooled=False``); a
+        quantity that is not a number; no Cmα or Cmq anywhere.
+    RecordFileError
+        A file that is not JSON or not an identification result.
     """
     origin = ""
     if not isinstance(result, Mapping):
         origin = str(result)
         result = read_identify_json(result)
-    area = ref_area_m2 if ref_area_m2 is not None else math.pi * ref_length_m**2 / 4.0
-    entries = _tests(result)
-    if include_pooled and isinstance(result.get("pooled"), Mapping):
-        entries.append(("pooled", result["pooled"]))
+    prefix = f"{origin}: " if origin else ""
+    rows = []  # (name, entry, condition, d, S, inputs)
+    for name, entry in _tests(result):
+        where = f"{prefix}test {name}"
+        own = _conditions(entry, where)
+        cond = condition or (own[0] if own else None)
+        d = ref_length_m if ref_length_m is not None else (own[1] if own else None)
+        area = ref_area_m2 if ref_area_m2 is not None else (own[2] if own else None)
+        if cond is None or d is None:
+            raise IngestError(
+                f"{where}: no flow condition or reference length: the result has no "
+                "provenance.flow/reference; give them (the case file has them)"
+            )
+        rows.append((name, entry, cond, d, area, list(inputs) + _input_files(entry, where)))
+    tests = list(rows)
+    if include_pooled:
+        for name in ("pooled", "joint"):
+            entry = result.get(name)
+            if not isinstance(entry, Mapping) or (name == "pooled" and len(tests) == 1):
+                continue  # the pool of one test is that test
+            where = f"{prefix}{name} estimate"
+            if tests:
+                shared = {(r[2], r[3], r[4]) for r in tests}
+                if len(shared) > 1:
+                    raise IngestError(
+                        f"{where}: the tests differ in flow condition or reference values, so "
+                        "the pooled value has no single condition; ingest the tests alone "
+                        "(include_pooled=False, aerodb ingest --no-pooled)"
+                    )
+                cond, d, area = next(iter(shared))
+            elif condition is not None and ref_length_m is not None:
+                cond, d, area = condition, ref_length_m, ref_area_m2
+            else:
+                raise IngestError(f"{where}: no tests to take the flow condition from")
+            files = list({f: None for r in tests for f in r[5]} or inputs)
+            rows.append((name, entry, cond, d, area, files))
     records = []
-    for name, entry in entries:
-        where = f"{origin + ': ' if origin else ''}test {name}"
+    for name, entry, cond, d, area, files in rows:
+        where = f"{prefix}test {name}"
         params: dict[str, Any] = dict(parameters or {})
-        for q in ("frequency_hz", "A_per_s", "B_rad_per_s"):
-            got = _quantity(entry, q, where)
-            if got is not None:
-                params[q] = {"value": got[0], "sigma": got[1], "ci95": got[2]}
-        for k, v in entry.items():
-            if k not in (*QUANTITIES, "name", "test", "label", "inputs") and not k.startswith(
-                QUANTITIES
-            ):
-                if (
-                    isinstance(v, str | int | float | bool)
-                    or v is None
-                    or (isinstance(v, list) and all(isinstance(x, int | float | str) for x in v))
-                ):
-                    params[k] = v
-        files = list(inputs) + [
-            f if isinstance(f, InputFile) else InputFile(f.get("path"), f.get("sha256"))
-            for f in entry.get("inputs", [])
-        ]
+        params.update(_parameters(entry, where))
         prov = Provenance(f"{program} {program_version}".strip(), params, tuple(files))
         source = Source("wind_tunnel", program, program_version, facility, name, citation)
+        area = area if area is not None else math.pi * d**2 / 4.0
         for q, coef, norm in (("cm_alpha", "Cmα", None), ("cm_q", "Cmq+Cmα̇", "qd/V")):
             got = _quantity(entry, q, where)
             if got is None:
                 continue
             value, sigma, ci = got
+            text = "; ".join(
+                t for t in (note, "fixed-pivot rig: the measured damping is Cmq + Cmα̇" if norm
+                            else "") if t
+            )
             try:
                 records.append(
                     CoefficientRecord(
                         configuration=configuration,
-                        condition=condition,
+                        condition=cond,
                         source=source,
                         coefficient=coef,
                         value=value,
                         unit="1/rad",
                         ref_area_m2=area,
                         grade="computed",
-                        ref_length_m=ref_length_m,
+                        ref_length_m=d,
                         moment_ref=moment_ref,
                         moment_ref_x_m=moment_ref_x_m,
                         moment_ref_datum=moment_ref_datum,
@@ -191,7 +308,7 @@ def records_from_identify(
                         uncertainty_kind=None if sigma is None else "sigma",
                         ci95_low=None if ci is None else ci[0],
                         ci95_high=None if ci is None else ci[1],
-                        note="fixed-pivot rig: the measured damping is Cmq + Cmα̇" if norm else "",
+                        note=text,
                         provenance=prov,
                         origin=where,
                     )

@@ -85,8 +85,8 @@ def read_json(path: str | Path) -> list[CoefficientRecord]:
         raise RecordFileError(
             path,
             f'not an {FORMAT} document (no "format": "{FORMAT}")',
-            hint="identification results are ingested with "
-            "aerodb.db.io.identify_json.records_from_identify",
+            hint="aerodb ingest also reads the JSON of cfd-postproc sweep and of "
+            "aerodb identify (with --case or --model/--variant)",
         )
     if doc.get("format_version") != FORMAT_VERSION:
         raise RecordFileError(

@@ -138,3 +138,15 @@ def test_help_has_examples():
     for cmd in ("init", "ingest", "query", "log", "diff", "tag", "revert", "export", "regress"):
         res = runner.invoke(cli, [cmd, "--help"])
         assert res.exit_code == 0 and "Example" in res.output, cmd
+
+
+@pytest.mark.parametrize(
+    "command", ["init", "ingest", "query", "log", "diff", "tag", "revert", "export", "regress"]
+)
+def test_help_examples_keep_their_lines(command):
+    # click keeps a paragraph's lines only after a real \x08 marker, not a literal "\b"
+    out = CliRunner().invoke(cli, [command, "--help"]).output
+    assert "\\b" not in out
+    if "Example" in out:
+        example = out.split("Example", 1)[1].splitlines()[1]
+        assert example.strip().startswith(("aerodb", "cfd-postproc"))

@@ -114,3 +114,8 @@ def test_file_errors(tmp_path):
     p.write_text('{"format": "aerodb.records"}')
     with pytest.raises(RecordFileError, match="not an identification result"):
         records_from_identify(p, **CASE)
+
+
+def test_one_test_has_no_pooled_value():
+    one = {"tests": RESULT["tests"][:1], "pooled": RESULT["pooled"]}
+    assert {r.source.test_number for r in records_from_identify(one, **CASE)} == {"#2"}

@@ -203,16 +203,23 @@ def extract_windows(
     inside : (K,) ndarray of bool
         Window entirely inside the image.
     """
-    fi = np.asarray(frame_index, np.int64)
+    from ._jit import gather_windows
+
+    fi = np.ascontiguousarray(np.asarray(frame_index, np.int64).reshape(-1))
     c = np.asarray(centre_px, np.int64).reshape(-1, 2)
-    _, h, w = frames.shape
-    o = np.arange(-half, half + 1)
-    rows = c[:, 1, None] + o
-    cols = c[:, 0, None] + o
-    inside = (rows[:, 0] >= 0) & (rows[:, -1] < h) & (cols[:, 0] >= 0) & (cols[:, -1] < w)
-    rows = np.clip(rows, 0, h - 1)
-    cols = np.clip(cols, 0, w - 1)
-    win = np.asarray(frames[fi[:, None, None], rows[:, :, None], cols[:, None, :]], np.float32)
+    if len(fi) != len(c):
+        raise ValueError(f"{len(fi)} frame indices for {len(c)} window centres")
+    frames = np.asarray(frames)  # a memory map as a plain array view: no copy
+    n, h, w = frames.shape
+    if len(fi) and (fi.min() < -n or fi.max() >= n):
+        raise IndexError(f"frame index out of [0, {n}) in the windows' frames")
+    fi = np.where(fi < 0, fi + n, fi)
+    inside = (c[:, 1] - half >= 0) & (c[:, 1] + half < h) & (c[:, 0] - half >= 0) & (
+        c[:, 0] + half < w
+    )
+    win = np.empty((len(fi), 2 * half + 1, 2 * half + 1), np.float32)
+    gather_windows(frames, fi, np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1]),
+                   int(half), win)
     return win, inside
 
 
@@ -243,7 +250,27 @@ _CORNER_BATCH = 64  # windows per batch of the corner refinement (temporaries st
 def _forstner(
     win: NDArray, q0: NDArray, scale: NDArray, max_shift: NDArray, iterations: int = 12
 ) -> tuple[NDArray, NDArray, NDArray]:
-    """:func:`_forstner_batch` over batches of windows."""
+    """Sub-pixel corners of windows, by the compiled kernel :func:`._jit.forstner_windows`.
+
+    The same estimator as :func:`_forstner_numpy` (equations in
+    :func:`_forstner_batch`), window by window in compiled code.
+    """
+    from ._jit import forstner_windows  # numba loads on first use, not on import
+
+    k = len(win)
+    return forstner_windows(
+        np.ascontiguousarray(win, np.float32),
+        np.ascontiguousarray(np.asarray(q0, float).reshape(k, 2)),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(scale, float), (k,))),
+        np.ascontiguousarray(np.broadcast_to(np.asarray(max_shift, float), (k,))),
+        int(iterations),
+    )
+
+
+def _forstner_numpy(
+    win: NDArray, q0: NDArray, scale: NDArray, max_shift: NDArray, iterations: int = 12
+) -> tuple[NDArray, NDArray, NDArray]:
+    """:func:`_forstner_batch` over batches of windows: the vectorised numpy reference."""
     k = len(win)
     scale = np.broadcast_to(np.asarray(scale, float), (k,))
     max_shift = np.broadcast_to(np.asarray(max_shift, float), (k,))

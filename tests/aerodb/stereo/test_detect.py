@@ -192,3 +192,50 @@ def test_bad_input():
         DetectorConfig(marker_radius_px=1.0)
     assert len(detect_markers(np.full((64, 64), 100, np.uint16), "dot", CFG)) == 0
     assert len(detect_markers(np.full((64, 64), 100, np.uint16), "secchi", CFG)) == 0
+
+
+def test_compiled_corner_kernel_agrees_with_the_numpy_reference():
+    """The numba kernel (what tracking runs) and the vectorised numpy form of the same
+    estimator, on noisy oblique junctions at random sub-pixel places and starts."""
+    from aerodb.stereo.detect import _forstner, _forstner_numpy
+
+    rng = np.random.default_rng(5)
+    n = 150
+    truth = C0 + rng.uniform(-0.5, 0.5, (n, 2))
+    wins = np.stack([
+        x_junction(*t, angle=rng.uniform(0, np.pi / 2), skew=rng.uniform(-0.4, 0.4))
+        for t in truth
+    ])
+    wins = (wins + rng.normal(0, 8.0, wins.shape)).astype(np.float32)
+    wins[-1] = 1000.0  # flat: degenerate normal equations
+    q0 = truth + rng.uniform(-1.0, 1.0, (n, 2))
+    scale = rng.uniform(2.5, 4.0, n)
+    shift = np.full(n, 2.5)
+    shift[0] = 1e-3  # must be rejected for moving too far
+    q_jit, r_jit, ok_jit = _forstner(wins, q0, scale, shift)
+    q_np, r_np, ok_np = _forstner_numpy(wins, q0, scale, shift)
+    np.testing.assert_array_equal(np.isnan(q_jit), np.isnan(q_np))
+    np.testing.assert_array_equal(ok_jit, ok_np)
+    assert np.isnan(q_jit[0]).all() and np.isnan(q_jit[-1]).all()
+    good = ~np.isnan(q_np[:, 0])
+    assert good.sum() > 140
+    # the same corners to well under the noise of the estimate (float32 sums in numpy)
+    np.testing.assert_allclose(q_jit[good], q_np[good], atol=5e-4)
+    np.testing.assert_allclose(r_jit[good], r_np[good], rtol=1e-3, atol=1e-3)
+    assert np.abs(q_jit[good] - truth[good]).max() < 0.05
+
+
+def test_windows_are_the_frames_pixels_with_edges_repeated():
+    rng = np.random.default_rng(2)
+    frames = rng.integers(0, 4096, (5, 40, 50), dtype=np.uint16)
+    fi = rng.integers(0, 5, 300)
+    c = np.stack([rng.integers(-6, 56, 300), rng.integers(-6, 46, 300)], axis=1)
+    win, inside = extract_windows(frames, fi, c, 4)
+    o = np.arange(-4, 5)
+    rows = np.clip(c[:, 1, None] + o, 0, 39)
+    cols = np.clip(c[:, 0, None] + o, 0, 49)
+    np.testing.assert_array_equal(win, frames[fi[:, None, None], rows[:, :, None], cols[:, None, :]])
+    want = (c[:, 0] >= 4) & (c[:, 0] <= 45) & (c[:, 1] >= 4) & (c[:, 1] <= 35)
+    np.testing.assert_array_equal(inside, want)
+    with pytest.raises(IndexError, match="frame index"):
+        extract_windows(frames, [5], [[10, 10]], 4)

@@ -139,16 +139,17 @@ def _identify_context(
                              cg_datum=None if cg_x_m is None else "base")
         return {"configuration": conf, "moment_ref_x_m": cg_x_m,
                 "moment_ref_datum": None if cg_x_m is None else "base", **common}
-    from ..workflow.records import case_configuration
+    from ..workflow.records import case_configuration, miro_test_labels
     from ..workflow.studycase import load_study_case
 
     case = load_study_case(case_path)
     m = case.cfd.model
     conf = case_configuration(case.cfd, variant or case.miro_variant)
     # The flow and d, S come from each test's provenance: they are what the
-    # coefficients were computed with; the case only says what was tested.
+    # coefficients were computed with; the case says what was tested, the names
+    # of its tests and which of them are synthetic.
     return {"configuration": conf, "moment_ref_x_m": m.x_from_base_m(m.cg_m),
-            "moment_ref_datum": "base", **common}
+            "moment_ref_datum": "base", "tests": miro_test_labels(case), **common}
 
 
 # ---------------------------------------------------------------- ingest

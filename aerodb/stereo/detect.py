@@ -217,6 +217,14 @@ def extract_windows(
     inside = (c[:, 1] - half >= 0) & (c[:, 1] + half < h) & (c[:, 0] - half >= 0) & (
         c[:, 0] + half < w
     )
+    dt = frames.dtype
+    if not (dt.isnative and (dt.kind in "ui" or dt in (np.float32, np.float64))):
+        # byte-swapped or half-float frames (not from our readers): numpy's own indexing
+        o = np.arange(-half, half + 1)
+        rows = np.clip(c[:, 1, None] + o, 0, h - 1)
+        cols = np.clip(c[:, 0, None] + o, 0, w - 1)
+        return np.asarray(frames[fi[:, None, None], rows[:, :, None], cols[:, None, :]],
+                          np.float32), inside
     win = np.empty((len(fi), 2 * half + 1, 2 * half + 1), np.float32)
     gather_windows(frames, fi, np.ascontiguousarray(c[:, 0]), np.ascontiguousarray(c[:, 1]),
                    int(half), win)
@@ -257,6 +265,10 @@ def _forstner(
     """
     from ._jit import forstner_windows  # numba loads on first use, not on import
 
+    win = np.asarray(win)
+    if win.ndim != 3 or win.shape[1] != win.shape[2] or win.shape[1] < 3:
+        # the compiled kernel indexes S × S windows without bounds checks
+        raise ValueError(f"corner windows must be (K, S, S) with S >= 3, got {win.shape}")
     k = len(win)
     return forstner_windows(
         np.ascontiguousarray(win, np.float32),

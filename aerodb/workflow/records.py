@@ -31,7 +31,24 @@ from ..db.records import (
     Configuration,
 )
 
-__all__ = ["case_configuration", "cfd_records", "miro_records"]
+__all__ = [
+    "FACILITY",
+    "SYNTHETIC_FACILITY",
+    "SYNTHETIC_NOTE",
+    "case_configuration",
+    "cfd_records",
+    "miro_records",
+    "miro_test_labels",
+]
+
+FACILITY = "MiRo rig"
+"""Facility of the MiRo values."""
+SYNTHETIC_FACILITY = "MiRo rig (SYNTHETIC recordings)"
+"""Facility of MiRo values from rendered recordings: never mistaken for measurements."""
+SYNTHETIC_NOTE = (
+    "rendered by aerodb.stereo.synth from the recipe in case.toml, then tracked and identified"
+)
+"""Note on every value from rendered recordings."""
 
 
 def case_configuration(case, variant: str) -> Configuration:
@@ -81,9 +98,8 @@ def miro_records(
     """
     m = case.model
     root = case.path.parent.resolve()
-    facility = "MiRo rig (SYNTHETIC recordings)" if synthetic else "MiRo rig"
-    note = ("rendered by aerodb.stereo.synth from the recipe in case.toml, then tracked and "
-            "identified" if synthetic else "")
+    facility = SYNTHETIC_FACILITY if synthetic else FACILITY
+    note = SYNTHETIC_NOTE if synthetic else ""
     out: list[CoefficientRecord] = []
     for t in tests:
         fs = t["flow"]
@@ -99,4 +115,22 @@ def miro_records(
             ref_length_m=m.d_m, ref_area_m2=m.reference.area_m2, moment_ref="cg",
             moment_ref_x_m=m.x_from_base_m(m.cg_m), moment_ref_datum="base",
             facility=facility, note=note, program_version=__version__)
+    return out
+
+
+def miro_test_labels(case) -> dict[str, dict[str, str]]:
+    """Per identification label, the case's test it belongs to (for ``aerodb ingest --case``).
+
+    ``aerodb run`` writes test ``#2``'s attitude table as ``2.parquet``, so
+    ``aerodb identify`` labels it ``2``; a label matches a test by its name
+    with or without the ``#``.  Synthetic tests carry the synthetic facility
+    and note, as in :func:`miro_records`.
+    """
+    out: dict[str, dict[str, str]] = {}
+    for t in case.miro_tests:
+        entry = {"name": t.name}
+        if t.is_synthetic:
+            entry.update(facility=SYNTHETIC_FACILITY, note=SYNTHETIC_NOTE)
+        for label in {t.name, t.name.strip("#") or "test"}:
+            out[label] = entry
     return out

@@ -72,10 +72,18 @@ def _quantity(
     else:
         value, sigma, ci = raw, entry.get(f"{name}_sigma"), entry.get(f"{name}_ci95")
     if value is None:
-        return None
+        # the identification writes NaN as null: a quantity it could not compute
+        raise IngestError(
+            f"{where}: {name} has no value (null: the identification could not compute it); "
+            "leave the quantity out, or ingest without this estimate"
+        )
     try:
         value = float(value)
         sigma = None if sigma is None else float(sigma)
+        if ci is not None and (len(ci) != 2 or ci[0] is None or ci[1] is None):
+            if len(ci) != 2:
+                raise ValueError
+            ci = None  # an interval that could not be computed (NaN → null): no interval
         ci = None if ci is None else [float(ci[0]), float(ci[1])]
     except (TypeError, ValueError, IndexError, KeyError):
         raise IngestError(
@@ -193,6 +201,7 @@ def records_from_identify(
     include_pooled: bool = True,
     inputs: Sequence[InputFile] = (),
     parameters: Mapping[str, Any] | None = None,
+    tests: Mapping[str, Mapping[str, str]] | None = None,
 ) -> list[CoefficientRecord]:
     """Turn an identification result into records (see the module docstring).
 
@@ -221,6 +230,10 @@ def records_from_identify(
         Files common to every test (added to each test's own inputs).
     parameters : mapping, optional
         Parameters common to every test (e.g. Iy, the flow basis).
+    tests : mapping, optional
+        Per test label (and ``"pooled"``, ``"joint"``): ``name`` (the stored
+        test number), ``facility`` and ``note`` instead of the common ones,
+        e.g. a case's test names and its synthetic label.
 
     Raises
     ------
@@ -249,15 +262,15 @@ def records_from_identify(
                 "provenance.flow/reference; give them (the case file has them)"
             )
         rows.append((name, entry, cond, d, area, list(inputs) + _input_files(entry, where)))
-    tests = list(rows)
+    test_rows = list(rows)
     if include_pooled:
         for name in ("pooled", "joint"):
             entry = result.get(name)
-            if not isinstance(entry, Mapping) or (name == "pooled" and len(tests) == 1):
+            if not isinstance(entry, Mapping) or (name == "pooled" and len(test_rows) == 1):
                 continue  # the pool of one test is that test
             where = f"{prefix}{name} estimate"
-            if tests:
-                shared = {(r[2], r[3], r[4]) for r in tests}
+            if test_rows:
+                shared = {(r[2], r[3], r[4]) for r in test_rows}
                 if len(shared) > 1:
                     raise IngestError(
                         f"{where}: the tests differ in flow condition or reference values, so "
@@ -269,25 +282,38 @@ def records_from_identify(
                 cond, d, area = condition, ref_length_m, ref_area_m2
             else:
                 raise IngestError(f"{where}: no tests to take the flow condition from")
-            files = list({f: None for r in tests for f in r[5]} or inputs)
+            files = list({f: None for r in test_rows for f in r[5]} or inputs)
             rows.append((name, entry, cond, d, area, files))
     records = []
-    for name, entry, cond, d, area, files in rows:
-        where = f"{prefix}test {name}"
+    overrides = dict(tests or {})
+    # the pooled and joint estimates are labelled as their tests are, when all agree
+    shared_label = {
+        (overrides.get(r[0], {}).get("facility", facility),
+         overrides.get(r[0], {}).get("note", note))
+        for r in test_rows
+    }
+    if len(shared_label) == 1:
+        fac, txt = next(iter(shared_label))
+        for name in ("pooled", "joint"):
+            overrides.setdefault(name, {"facility": fac, "note": txt})
+    for label, entry, cond, d, area, files in rows:
+        where = f"{prefix}test {label}"
+        over = overrides.get(label, {})
         params: dict[str, Any] = dict(parameters or {})
         params.update(_parameters(entry, where))
-        prov = Provenance(f"{program} {program_version}".strip(), params, tuple(files))
-        source = Source("wind_tunnel", program, program_version, facility, name, citation)
+        prov_in = entry.get("provenance")
+        software = (prov_in.get("software") if isinstance(prov_in, Mapping) else None) or (
+            f"aerodb {program_version}"
+        )
+        prov = Provenance(str(software), params, tuple(files))
+        source = Source("wind_tunnel", program, program_version,
+                        over.get("facility", facility), over.get("name", label), citation)
         area = area if area is not None else math.pi * d**2 / 4.0
         for q, coef, norm in (("cm_alpha", "Cmα", None), ("cm_q", "Cmq+Cmα̇", "qd/V")):
             got = _quantity(entry, q, where)
             if got is None:
                 continue
             value, sigma, ci = got
-            text = "; ".join(
-                t for t in (note, "fixed-pivot rig: the measured damping is Cmq + Cmα̇" if norm
-                            else "") if t
-            )
             try:
                 records.append(
                     CoefficientRecord(
@@ -308,7 +334,7 @@ def records_from_identify(
                         uncertainty_kind=None if sigma is None else "sigma",
                         ci95_low=None if ci is None else ci[0],
                         ci95_high=None if ci is None else ci[1],
-                        note=text,
+                        note=over.get("note", note),
                         provenance=prov,
                         origin=where,
                     )

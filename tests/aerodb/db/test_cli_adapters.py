@@ -166,7 +166,8 @@ def test_sweep_json_is_ingested_as_aerodb_run_stores_it(tmp_path, run, db_url):
     files = dict(surface.loc[("CNα", None), "inputs"])
     assert set(files) == {"aoa0.vtk", "aoa1.vtk", "aoa2.vtk"}
     assert files["aoa1.vtk"] == hashlib.sha256((case_dir / "aoa1.vtk").read_bytes()).hexdigest()
-    # what aerodb run stores (workflow adapter) is exactly this: nothing new
+    # aerodb run stores its CFD values through the same adapter, from the analysis in
+    # memory: the JSON text round trip loses nothing (no new value, no new commit)
     records = cfd_records(analyse_case(load_case(case_dir)))
     with open_db(db_url) as db:
         assert not ingest_records(db, records, message="run").created

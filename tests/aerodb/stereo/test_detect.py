@@ -239,3 +239,16 @@ def test_windows_are_the_frames_pixels_with_edges_repeated():
     np.testing.assert_array_equal(inside, want)
     with pytest.raises(IndexError, match="frame index"):
         extract_windows(frames, [5], [[10, 10]], 4)
+
+
+def test_kernel_refuses_windows_it_cannot_index_and_odd_frames_are_gathered():
+    from aerodb.stereo.detect import _forstner
+
+    for shape in ((2, 23, 5), (2, 5, 23), (2, 1, 1), (23, 23)):
+        with pytest.raises(ValueError, match="corner windows must be"):
+            _forstner(np.zeros(shape, np.float32), np.zeros((2, 2)), 3.0, 2.0)
+    frames = np.random.default_rng(3).integers(0, 2000, (2, 20, 30)).astype(np.uint16)
+    ref, _ = extract_windows(frames, [0, 1], [[4, 4], [29, 0]], 3)
+    for dt in (">u2", np.float16, np.int32, np.float64):
+        got, _ = extract_windows(frames.astype(dt), [0, 1], [[4, 4], [29, 0]], 3)
+        np.testing.assert_array_equal(got, ref)

@@ -7,11 +7,14 @@ import shutil
 import textwrap
 
 import pytest
+from click.testing import CliRunner
 
+from aerodb.cli import cli
 from aerodb.db.query import diff, query
 from aerodb.db.store import open_db
 from aerodb.errors import ConfigError, WorkflowError
 from aerodb.identify import ModelReference, cm_alpha_from_b
+from aerodb.workflow.records import SYNTHETIC_FACILITY, SYNTHETIC_NOTE
 from aerodb.workflow.run import run_study
 from cfd_postproc.flow import FreeStream
 
@@ -83,6 +86,23 @@ def test_synthetic_test_is_identified_stored_and_reported(tmp_path):
     new = third.miro.tests[0].identification["cm_alpha"].value
     assert new == pytest.approx(cm_alpha_from_b(2 * math.pi * 29.6, FLOW, REF), rel=5e-3)
     assert f"{new:.4g}" in (out / "summary.md").read_text()
+    # the run's attitude table identified and ingested by hand, with the case: the same
+    # test (#2, not the file's "2"), still labelled synthetic, no second row beside it
+    runner = CliRunner()
+    res = runner.invoke(cli, ["identify", str(out / "miro" / "2.parquet"), "--case",
+                              str(case / "case.toml"), "--t-start", "0.025", "--json",
+                              "--bootstrap", "0"])
+    assert res.exit_code == 0, res.output
+    (tmp_path / "id.json").write_text(res.stdout)
+    res = runner.invoke(cli, ["--db", db, "ingest", str(tmp_path / "id.json"), "--case",
+                              str(case), "-m", "by hand"])
+    assert res.exit_code == 0, res.output
+    with open_db(db) as d:
+        df = query(d, source_kind="wind_tunnel")
+    assert sorted(df["test_number"]) == ["#2", "#2"]  # Cmα and Cmq+Cmα̇, no "2"
+    assert set(df["facility"]) == {SYNTHETIC_FACILITY} and set(df["note"]) == {SYNTHETIC_NOTE}
+    row = df[df["coefficient"] == "Cmα"].iloc[0]
+    assert row["value"] == pytest.approx(new, rel=1e-3)
 
 
 def test_bad_recipe_and_corrupt_recording_stop_the_run(tmp_path):

@@ -119,3 +119,37 @@ def test_file_errors(tmp_path):
 def test_one_test_has_no_pooled_value():
     one = {"tests": RESULT["tests"][:1], "pooled": RESULT["pooled"]}
     assert {r.source.test_number for r in records_from_identify(one, **CASE)} == {"#2"}
+
+
+def test_null_interval_is_no_interval_and_null_value_is_an_error():
+    # aerodb identify writes NaN as null: an interval it could not compute
+    ok = {"tests": [{"name": "#2", "cm_alpha": {"value": -4.5, "sigma": None,
+                                                "ci95": [None, None]}}]}
+    (rec,) = records_from_identify(ok, **CASE)
+    assert (rec.value, rec.uncertainty, rec.ci95_low, rec.ci95_high) == (-4.5, None, None, None)
+    bad = {"tests": [{"name": "#2", "cm_alpha": -4.5, "cm_q": {"value": None}}]}
+    with pytest.raises(IngestError, match="test #2: cm_q has no value"):
+        records_from_identify(bad, **CASE)
+
+
+def test_per_test_names_and_labels_reach_the_pooled_estimate():
+    syn = {"name": "#2", "facility": "rig (SYNTHETIC)", "note": "rendered"}
+    tests = {"#2": syn, "#1": {**syn, "name": "#1"}}
+    recs = records_from_identify(RESULT, **CASE, tests=tests)
+    assert {r.source.facility for r in recs} == {"rig (SYNTHETIC)"}
+    assert {r.note for r in recs} == {"rendered"}
+    # one test not labelled so: the pooled value keeps the common facility
+    recs = records_from_identify(RESULT, **CASE, tests={"#2": {"name": "test 2"}})
+    by = {(r.source.test_number, r.coefficient): r for r in recs}
+    assert ("test 2", "Cmα") in by and ("#2", "Cmα") not in by
+    assert by[("pooled", "Cmα")].source.facility == CASE["facility"]
+
+
+def test_software_comes_from_the_result():
+    doc = {"tests": [{"label": "t", "cm_alpha": -4.5,
+                      "provenance": {"software": "aerodb 9.9", "flow": {"mach": 2.0},
+                                     "reference": {"d_m": 0.04}}}]}
+    (rec,) = records_from_identify(doc, configuration=CASE["configuration"])
+    assert rec.provenance.software == "aerodb 9.9" and rec.ref_length_m == 0.04
+    (rec,) = records_from_identify({"tests": RESULT["tests"][1:]}, **CASE)
+    assert rec.provenance.software.startswith("aerodb ")

@@ -277,6 +277,32 @@ def noise_sigma(y: ArrayLike) -> float:
     return 1.4826 * mad / np.sqrt(6.0)
 
 
+def _past_transient(yk: NDArray, k0: int, k_end: int, max_skip: int = 3) -> int:
+    """First extremum from ``k0`` on where the free decay has become regular.
+
+    A free linear decay shrinks the half peak-to-peak amplitude between
+    successive extrema by a constant ratio e^{A·T/2}.  Extrema still under the
+    release transient break that ratio; the start skips (at most ``max_skip``)
+    leading ones until two successive ratios are within max(5 %, 3 robust σ)
+    of the median ratio of the window: a transient still adding to the first
+    swings moves them by ~10 %; smoothing the release kink, by ~4 %.
+    """
+    amp = 0.5 * np.abs(np.diff(yk[k0 : k_end + 1]))  # insensitive to a slow offset
+    if amp.size < 6 or np.any(amp <= 0):
+        return k0
+    ratio = amp[1:] / amp[:-1]
+    later = ratio[1:]
+    rho = float(np.median(later))
+    tol = max(0.05 * rho, 3.0 * 1.4826 * float(np.median(np.abs(later - rho))))
+    off = np.abs(ratio - rho) > tol
+    k = 0
+    # start where two successive ratios are regular: the transient can spoil the
+    # second swing while leaving the first ratio plausible
+    while k < min(max_skip, ratio.size - 4) and (off[k] or off[k + 1]):
+        k += 1
+    return k0 + k
+
+
 def select_window(
     t: ArrayLike,
     y: ArrayLike,
@@ -291,7 +317,10 @@ def select_window(
     Automatic start: the largest extremum of the smoothed signal, measured
     from its median.  The perturbation device pushes the model to its largest
     angle and lets go; from there on the motion is a free decay (the paper
-    skips "the first few milliseconds" for this reason).
+    skips "the first few milliseconds" for this reason).  When the device's
+    transient still overlaps the first swings (the largest swing is then
+    inflated by it), the start moves on to the first extremum from which the
+    decay is regular (:func:`_past_transient`).
 
     Automatic end: the last extremum whose swing is still above both
     ``end_fraction`` of the largest one and ``noise_factor`` times the noise
@@ -328,15 +357,13 @@ def select_window(
         tk, yk = extrema(t[sel], y[sel], est.frequency_hz)
         if tk.size >= 3:
             swing = np.abs(yk - np.median(y[sel]))
+            k0 = int(np.argmax(swing)) if t_start_s is None else 0
+            level = max(end_fraction * swing.max(), noise_factor * noise_sigma(y[sel]))
+            above = np.flatnonzero(swing[k0:] >= level) + k0
             if t_start_s is None:
-                k0 = int(np.argmax(swing))
+                k0 = _past_transient(yk, k0, int(above[-1]) if above.size else tk.size - 1)
                 lo = float(tk[k0])
-            else:
-                k0 = 0
-            if t_end_s is None:
-                level = max(end_fraction * swing.max(), noise_factor * noise_sigma(y[sel]))
-                above = np.flatnonzero(swing[k0:] >= level) + k0
-                if above.size:
-                    hi = min(hi, float(tk[above[-1]]) + 0.5 / est.frequency_hz)
+            if t_end_s is None and above.size:
+                hi = min(hi, float(tk[above[-1]]) + 0.5 / est.frequency_hz)
     method = parts[0] if parts[0] == parts[1] else f"{parts[0]} start, {parts[1]} end"
     return Window(float(lo), float(hi), method)

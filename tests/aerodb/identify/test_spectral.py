@@ -74,6 +74,28 @@ def test_auto_window_skips_the_perturbation_and_the_noise_tail():
     assert given.t_start_s == 0.02 and given.method == "given start, auto end"
 
 
+@pytest.mark.parametrize("phase", [0.3 * np.pi, 0.5 * np.pi, 1.2 * np.pi])
+def test_auto_window_skips_a_release_transient_over_the_first_swings(phase):
+    # the synthetic rig's release: a transient 1 deg (1 - t/tp)^3 added to the pitch for
+    # t < tp = 20 ms over a free decay from t = 0, so the first swing is the largest
+    # (0.5 pi is the bundled recipes' phase)
+    from aerodb.identify.planar import fit_planar
+
+    fs, tp = 20000, 0.02
+    t = np.arange(int(0.3 * fs)) / fs
+    b, a = 2 * np.pi * 29.7, -11.0
+    clean = 2.0 * np.exp(a * t) * np.sin(b * t + phase) + 0.1
+    y = clean + np.where(t < tp, 1.0 * (1 - t / tp) ** 3, 0.0)
+    y += 0.005 * np.random.default_rng(1).standard_normal(t.size)
+    win = select_window(t, y)
+    # what is left of the transient at the start is below the noise ...
+    assert (1 - min(win.t_start_s / tp, 1.0)) ** 3 < 0.01
+    # ... so the damping comes out right (from the largest swing it is 2-18 % off)
+    assert fit_planar(t, y).a_per_s == pytest.approx(a, rel=5e-3)
+    # and with no transient the start stays at the largest swing
+    assert select_window(t, clean).t_start_s < 0.5 / 29.7
+
+
 def test_empty_window_is_an_error():
     t = np.arange(100) / 100.0
     with pytest.raises(IdentificationError, match="empty window"):

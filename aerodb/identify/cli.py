@@ -111,7 +111,8 @@ def _text_table(results: list, pooled: dict, joint: Any) -> str:
     "--case",
     "case",
     type=click.Path(dir_okay=False),
-    help="case.toml with [model] d_m, iy_kg_m2 (area_m2) and a [flow] table.",
+    help="case.toml with [model] d_m, iy_kg_m2 (area_m2) and the free stream: "
+    "[miro] flow when the case has one, else [flow].",
 )
 @click.option("--mach", type=float, help="Free-stream Mach number.")
 @click.option("--p-inf", "p_inf", type=float, help="Free-stream static pressure [Pa].")
@@ -194,7 +195,7 @@ def identify_command(
 
     \b
     Example:
-      aerodb identify test2.parquet test3.parquet --mach 2 --p-inf 51122
+      aerodb identify test2.parquet test3.parquet --mach 2 --p-inf 51122 \\
           --t-inf 166.7 --d 0.040 --iy 9.3e-4 --plot fit.png
       aerodb identify attitude.csv --case cases/drev_isl_m2/case.toml --json
     """  # noqa: D301 (click's \b keeps the example's lines)

@@ -54,11 +54,14 @@ def _emit(calib, as_json: bool, out: Path) -> None:
     if as_json:
         click.echo(json.dumps(summary, indent=2))
         return
+    # with two cameras, each camera's RMS is that of its residuals in the stereo fit
+    # (shared extrinsics): above its own single-camera calibration's
+    where = " in the stereo fit" if "baseline_m" in summary else ""
     for cam in summary["cameras"]:
         K = np.array(cam["K"])
         click.echo(
             f"{cam['name']}: alpha_u={K[0, 0]:.3f} alpha_v={K[1, 1]:.3f} u0={K[0, 2]:.3f} "
-            f"v0={K[1, 2]:.3f} px, RMS {cam['rms_px']:.4f} px"
+            f"v0={K[1, 2]:.3f} px, RMS{where} {cam['rms_px']:.4f} px"
         )
     if "baseline_m" in summary:
         srms = summary["stereo_rms_px"]
@@ -277,7 +280,8 @@ def _read_points_csv(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.
 )
 @click.option("--json", "as_json", is_flag=True, help="Print a summary as JSON.")
 def triangulate_cmd(calib_path, points, out, method, as_json) -> None:
-    """Triangulate paired image points (CSV frame,marker,u1,v1,u2,v2 [px]).
+    """Triangulate paired image points (CSV frame,marker,u1,v1,u2,v2 [px]; integers for
+    frame and marker).
 
     Writes frame,marker,X,Y,Z [m],residual_px,reproj1_px,reproj2_px; the
     residual is the RMS reprojection error over both cameras (quality flag).

@@ -15,6 +15,9 @@ __all__ = ["run_cmd"]
 
 @click.command("run")
 @click.argument("case_dir", type=click.Path(exists=True, path_type=Path))
+@click.option("--db", "db_url", metavar="URL",
+              help="Database (SQLite path or postgresql:// URL); the same as aerodb --db URL "
+                   "[default: $AERODB_URL or ./aerodb.sqlite].")
 @click.option("--out", "out_dir", type=click.Path(file_okay=False, path_type=Path),
               help="Report folder (default reports/<case name>).")
 @click.option("--workers", type=click.IntRange(1, None),
@@ -22,8 +25,8 @@ __all__ = ["run_cmd"]
 @click.option("--author", help="Commit author (default $AERODB_AUTHOR or the login name).")
 @click.option("--json", "as_json", is_flag=True, help="Print the run summary as JSON.")
 @click.pass_context
-def run_cmd(ctx: click.Context, case_dir: Path, out_dir: Path | None, workers: int | None,
-            author: str | None, as_json: bool) -> None:
+def run_cmd(ctx: click.Context, case_dir: Path, db_url: str | None, out_dir: Path | None,
+            workers: int | None, author: str | None, as_json: bool) -> None:
     """Run the whole study of a case: CFD, MiRo tests, database commit, regression, report.
 
     Reads CASE_DIR/case.toml; integrates every CFD configuration and angle
@@ -37,11 +40,11 @@ def run_cmd(ctx: click.Context, case_dir: Path, out_dir: Path | None, workers: i
     \b
     Example:
       aerodb run cases/drev_isl_m2
-      aerodb --db postgresql://me@dbhost/aero run cases/basic_finner --json
+      aerodb run cases/basic_finner --db postgresql://me@dbhost/aero --json
     """
     from .run import run_study
 
-    db_url = ctx.obj["db_url"]
+    db_url = db_url or ctx.obj["db_url"]
     try:
         result = run_study(case_dir, db_url=db_url, out_dir=out_dir, workers=workers,
                            author=author, progress=lambda msg: click.echo(f"· {msg}", err=True))

@@ -133,10 +133,13 @@ def test_a_changed_input_changes_the_report_and_makes_a_new_commit(study):
 
 def test_failed_regression_exits_1(tmp_path):
     case = _case(tmp_path / "case", cn_alpha=1.0)
-    res = CliRunner().invoke(cli, ["--db", str(tmp_path / "db.sqlite"), "run", str(case),
+    # `run --db URL` (the form) is the group's `aerodb --db URL run`
+    res = CliRunner().invoke(cli, ["run", str(case), "--db", str(tmp_path / "db.sqlite"),
                                    "--out", str(tmp_path / "rep")])
     assert res.exit_code == 1, res.output
     assert "FAIL" in res.output
+    with open_db(str(tmp_path / "db.sqlite")) as d:
+        assert len(d.log()) == 1  # the results are stored; the regression failed on them
 
 
 def test_broken_inputs_stop_before_the_database(study):

@@ -361,6 +361,10 @@ def select_window(
             level = max(end_fraction * swing.max(), noise_factor * noise_sigma(y[sel]))
             above = np.flatnonzero(swing[k0:] >= level) + k0
             if t_start_s is None:
+                if k0 == 0 and tk[0] <= t[sel][0]:
+                    # the record begins on this "extremum": a cut, not a swing (the
+                    # release came before the record or is still under way)
+                    k0 = 1
                 k0 = _past_transient(yk, k0, int(above[-1]) if above.size else tk.size - 1)
                 lo = float(tk[k0])
             if t_end_s is None and above.size:

@@ -96,6 +96,21 @@ def test_auto_window_skips_a_release_transient_over_the_first_swings(phase):
     assert select_window(t, clean).t_start_s < 0.5 / 29.7
 
 
+def test_auto_window_never_starts_on_the_first_sample():
+    # a record that begins on its largest value (here inside the release transient) was
+    # cut there: that is no swing to start from
+    from aerodb.identify.planar import fit_planar
+
+    fs, tp = 20000, 0.02
+    t = np.arange(int(0.3 * fs)) / fs
+    b, a = 2 * np.pi * 29.7, -11.0
+    y = 2.0 * np.exp(a * t) * np.sin(b * t + 0.75 * np.pi) + 0.1
+    y += np.where(t < tp, 1.0 * (1 - t / tp) ** 3, 0.0)
+    win = select_window(t, y)
+    assert win.t_start_s > 0.005
+    assert fit_planar(t, y).a_per_s == pytest.approx(a, rel=1e-2)
+
+
 def test_empty_window_is_an_error():
     t = np.arange(100) / 100.0
     with pytest.raises(IdentificationError, match="empty window"):

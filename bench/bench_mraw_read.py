@@ -9,7 +9,7 @@ frame), then times, as medians of several runs:
   file into memory), after one warm-up call that compiles it.
 
 and prints frames per second, the ratio, and the memory each needs for the
-decoded frames.  Run: ``nice -n 10 /work/venv/bin/python bench/bench_mraw_read.py``.
+decoded frames.  Run: ``nice -n 10 python bench/bench_mraw_read.py``.
 """
 
 from __future__ import annotations

@@ -27,6 +27,7 @@ import concurrent.futures as cf
 import os
 import statistics
 import sys
+import tempfile
 import time
 from pathlib import Path
 
@@ -120,7 +121,7 @@ def main() -> None:
     ap.add_argument("--pairs", type=int, default=600)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--repeat", type=int, default=3)
-    ap.add_argument("--dir", default="/tmp/aerodb-bench-track")
+    ap.add_argument("--dir", default=str(Path(tempfile.gettempdir()) / "aerodb-bench-track"))
     args = ap.parse_args()
     folder = _recording(Path(args.dir), args.pairs, args.workers)
     ours, mode, cv2r, skr = [], [], [], []

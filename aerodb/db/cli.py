@@ -229,6 +229,8 @@ def ingest_cmd(
         raise click.UsageError("give --case or --model, not both")
     if cg_x_m is not None and not model_name:
         raise click.UsageError("--cg-x goes with --model (a case gives its CG)")
+    if variant and not (model_name or case_path):
+        raise click.UsageError("--variant goes with --case or --model (identification results)")
     identify = None
     if case_path or model_name:
         identify = run_safely(

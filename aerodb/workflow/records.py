@@ -24,7 +24,7 @@ from cfd_postproc.study import CaseAnalysis
 
 from .. import __version__
 from ..db.io.identify_json import records_from_identify
-from ..db.io.sweep_json import input_files, records_from_sweep
+from ..db.io.sweep_json import geometry_text, input_files, records_from_sweep
 from ..db.records import (
     CoefficientRecord,
     Condition,
@@ -59,9 +59,7 @@ def case_configuration(case, variant: str) -> Configuration:
         variant=variant,
         cg_x_m=m.x_from_base_m(m.cg_m),
         cg_datum="base",
-        geometry="; ".join(part for part in (
-            f"d = {m.d_m:g} m" + (f", length {m.length_m:g} m" if m.length_m else ""),
-            m.notes) if part),
+        geometry=geometry_text(m.d_m, m.length_m, m.notes),
     )
 
 

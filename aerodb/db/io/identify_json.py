@@ -80,11 +80,11 @@ def _quantity(
     try:
         value = float(value)
         sigma = None if sigma is None else float(sigma)
-        if ci is not None and (len(ci) != 2 or ci[0] is None or ci[1] is None):
+        if ci is not None:
             if len(ci) != 2:
                 raise ValueError
-            ci = None  # an interval that could not be computed (NaN → null): no interval
-        ci = None if ci is None else [float(ci[0]), float(ci[1])]
+            # an interval that could not be computed (NaN → null) is no interval
+            ci = None if None in ci else [float(ci[0]), float(ci[1])]
     except (TypeError, ValueError, IndexError, KeyError):
         raise IngestError(
             f"{where}: {name} must be a number or {{value, sigma, ci95: [low, high]}}"

@@ -37,7 +37,14 @@ from ...errors import IngestError, RecordFileError
 from ..records import CoefficientRecord, Condition, Configuration, InputFile, Provenance, Source
 from ._text import finite_number, load_json
 
-__all__ = ["FORMAT", "input_files", "is_sweep_document", "read_sweep_json", "records_from_sweep"]
+__all__ = [
+    "FORMAT",
+    "geometry_text",
+    "input_files",
+    "is_sweep_document",
+    "read_sweep_json",
+    "records_from_sweep",
+]
 
 FORMAT = "cfd_postproc.sweep"
 """The ``format`` field of the sweep document."""
@@ -61,12 +68,19 @@ def read_sweep_json(path: str | Path) -> dict[str, Any]:
     return doc
 
 
-def _get(table: Mapping[str, Any], key: str, where: str, *, optional: bool = False) -> Any:
+def _get(
+    table: Mapping[str, Any], key: str, where: str, *, optional: bool = False,
+    expect: type | None = None,
+) -> Any:
     if key not in table or table[key] is None:
         if optional:
             return None
         raise IngestError(f"{where}: missing field {key!r}")
-    return table[key]
+    value = table[key]
+    if expect is not None and not isinstance(value, expect):
+        what = "an object" if expect is Mapping else "a list"
+        raise IngestError(f"{where}: {key!r} must be {what}, got {type(value).__name__}")
+    return value
 
 
 def _float(table: Mapping[str, Any], key: str, where: str, *, optional: bool = False) -> Any:
@@ -78,14 +92,20 @@ def _floats(table: Mapping[str, Any], key: str, where: str, n: int | None = None
     if not isinstance(raw, list) or (n is not None and len(raw) != n):
         want = "a list" if n is None else f"a list of {n} numbers (one per angle)"
         raise IngestError(f"{where}: {key} must be {want}")
-    return [_float({key: x}, key, where) for x in raw]
+    return [finite_number(x, where, key) for x in raw]
 
 
 def _stderr(table: Mapping[str, Any], key: str, where: str) -> dict[str, Any]:
     value = table.get(key)
-    if value is None or not math.isfinite(float(value)):
-        return {}
+    if value is None or (isinstance(value, float) and math.isnan(value)):
+        return {}  # no residual degrees of freedom: no standard error
     return {"uncertainty": _float(table, key, where), "uncertainty_kind": "sigma"}
+
+
+def geometry_text(d_m: float, length_m: float | None, notes: str) -> str:
+    """The configuration's geometry note: calibre, length and the case's notes."""
+    size = f"d = {d_m:g} m" + (f", length {length_m:g} m" if length_m else "")
+    return "; ".join(part for part in (size, notes) if part)
 
 
 def input_files(files: Mapping[str, str], root: str | Path | None) -> tuple[InputFile, ...]:
@@ -136,17 +156,15 @@ def records_from_sweep(
         raise IngestError('not a cfd-postproc sweep result: no "model", "flow", "configurations"')
     base = root if root is not None else result.get("case_dir")
     base = None if base is None else Path(base).resolve()
-    model, flow = _get(result, "model", origin + "sweep"), _get(result, "flow", origin + "sweep")
+    model = _get(result, "model", origin + "sweep", expect=Mapping)
+    flow = _get(result, "flow", origin + "sweep", expect=Mapping)
     where = f"{origin}model"
     d = _float(model, "d_m", where)
     area = _float(model, "area_m2", where, optional=True)
     area = area if area is not None else math.pi * d**2 / 4.0
     x_cg = _float(model, "x_cg_from_base_m", where)
     length = _float(model, "length_m", where, optional=True)
-    geometry = "; ".join(
-        part for part in (f"d = {d:g} m" + (f", length {length:g} m" if length else ""),
-                          str(model.get("notes") or "")) if part
-    )
+    geometry = geometry_text(d, length, str(model.get("notes") or ""))
     where = f"{origin}flow"
     re_m = _float(flow, "re_per_m", where, optional=True)
     cond_common = {
@@ -157,20 +175,24 @@ def records_from_sweep(
     }
     common = {"ref_area_m2": area, "grade": "computed"}
     moment = {"ref_length_m": d, "moment_ref_datum": "base"}
-    configurations = _get(result, "configurations", origin + "sweep")
-    if not isinstance(configurations, Mapping) or not configurations:
+    configurations = _get(result, "configurations", origin + "sweep", expect=Mapping)
+    if not configurations:
         raise IngestError(f"{origin}sweep: no configurations")
     out: list[CoefficientRecord] = []
     for variant, ca in configurations.items():
         where = f"{origin}configuration {variant!r}"
+        if not isinstance(ca, Mapping):
+            raise IngestError(f"{where}: must be an object")
         conf = Configuration(model=str(_get(model, "name", f"{origin}model")),
                              variant=str(ca.get("variant", variant)), cg_x_m=x_cg,
                              cg_datum="base", geometry=geometry)
-        runs = _get(ca, "runs", where)
+        runs = _get(ca, "runs", where, expect=list)
+        if not all(isinstance(r, Mapping) for r in runs):
+            raise IngestError(f"{where}: every entry of 'runs' must be an object")
         files: dict[str, str] = {}
         for r in runs:
             files.update(r.get("inputs") or {})
-        sweep = _get(ca, "sweep_cg", where)
+        sweep = _get(ca, "sweep_cg", where, expect=Mapping)
         prov = Provenance(
             software=software or f"aerodb {__version__} (cfd_postproc)",
             parameters={"p_ref_pa": ca.get("p_ref_pa"),
@@ -180,10 +202,11 @@ def records_from_sweep(
             inputs=input_files(files, base),
         )
         solver = ca.get("solver") or "CFD"
-        methods = [("surface", solver, sweep, _get(ca, "sweep_base", where))]
+        methods = [("surface", solver, sweep, _get(ca, "sweep_base", where, expect=Mapping))]
         if ca.get("profile_sweep_cg") is not None:
-            methods.append(("profiles", f"{solver} + profile method", ca["profile_sweep_cg"],
-                            _get(ca, "profile_sweep_base", where)))
+            methods.append(("profiles", f"{solver} + profile method",
+                            _get(ca, "profile_sweep_cg", where, expect=Mapping),
+                            _get(ca, "profile_sweep_base", where, expect=Mapping)))
         for method, program, sw, swb in methods:
             here = f"{where}, {method}"
             src = Source(kind="cfd", program=program)

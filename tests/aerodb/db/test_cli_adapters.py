@@ -129,6 +129,7 @@ def test_identify_json_needs_the_model(identified, run, tmp_path):
     assert run("log").output.strip() == "no commits yet"  # nothing was written
     run("ingest", str(path), "--case", str(CASE), "--model", "X", "-m", "both", code=2)
     run("ingest", str(path), "--cg-x", "0.1", "-m", "cg alone", code=2)
+    run("ingest", str(path), "--variant", "cavity", "-m", "variant alone", code=2)
     # tests at different conditions cannot share a pooled value
     other = json.loads(json.dumps(doc))
     other["tests"][1]["provenance"]["flow"]["mach"] = 2.5
@@ -181,3 +182,8 @@ def test_bad_sweep_json_names_the_field(tmp_path, run):
     bad.write_text(json.dumps(doc, default=float))
     res = run("ingest", str(bad), "-m", "x", code=1)
     assert "configuration 'reference'" in res.output and "'sweep_base'" in res.output
+    doc["configurations"]["reference"]["runs"] = "aoa0.vtk"
+    bad.write_text(json.dumps(doc, default=float))
+    res = run("ingest", str(bad), "-m", "x", code=1)
+    assert "'runs' must be a list, got str" in res.output
+    assert run("log").output.strip() == "no commits yet"

@@ -10,7 +10,7 @@ from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
 
-from .errors import AerodbError
+from aerodb.errors import AerodbError
 
 try:
     __version__ = version("aerodb")

@@ -1,5 +1,5 @@
 """``python -m aerodb`` runs the ``aerodb`` command line."""
 
-from .cli import main
+from aerodb.cli import main
 
 main()

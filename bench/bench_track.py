@@ -3,9 +3,9 @@
 The paper's setup: two 1024 × 1024 16-bit SA-Z recordings at 20 000 frames/s
 of the model oscillating (2°, 29.7 Hz), 20 Secchi markers tracked (a layout
 of 5 rings × 14, those within the view-angle limit); rendered once by
-:func:`aerodb.stereo.recipe.render_recipe` into ``--dir``.
+:func:`aerodb.stereo.synthetic.recipe.render_recipe` into ``--dir``.
 
-* ours: :func:`aerodb.stereo.pipeline.track` on the pair with ``--workers``
+* ours: :func:`aerodb.stereo.tracking.pipeline.track` on the pair with ``--workers``
   processes (chunks of frames, each re-seeded by a full-frame detection and
   the pose search, then tracked in small windows), all the way to the
   attitude table;
@@ -35,11 +35,11 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aerodb.stereo.calibfile import load_calibration  # noqa: E402
-from aerodb.stereo.layout import read_layout  # noqa: E402
-from aerodb.stereo.pipeline import track  # noqa: E402
-from aerodb.stereo.recipe import SyntheticRecipe, render_recipe  # noqa: E402
-from aerodb.stereo.recording import RecordingPair, open_recording  # noqa: E402
+from aerodb.stereo.attitude.layout import read_layout  # noqa: E402
+from aerodb.stereo.calibration.calibfile import load_calibration  # noqa: E402
+from aerodb.stereo.recordings.base import RecordingPair, open_recording  # noqa: E402
+from aerodb.stereo.synthetic.recipe import SyntheticRecipe, render_recipe  # noqa: E402
+from aerodb.stereo.tracking.pipeline import track  # noqa: E402
 
 
 def _recording(folder: Path, pairs: int, workers: int) -> Path:

@@ -21,9 +21,14 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aerodb.stereo.calibrate import calibrate_cube, calibrate_points, decompose_projection, dlt  # noqa: E402
-from aerodb.stereo.synth import Sensor, paper_rig, render_target  # noqa: E402
-from aerodb.stereo.target import cube_target  # noqa: E402
+from aerodb.stereo.calibration.calibrate import (  # noqa: E402
+    calibrate_cube,
+    calibrate_points,
+    decompose_projection,
+    dlt,
+)
+from aerodb.stereo.calibration.target import cube_target  # noqa: E402
+from aerodb.stereo.synthetic.raytrace import Sensor, paper_rig, render_target  # noqa: E402
 
 RUNS = 5
 

@@ -28,7 +28,7 @@ from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConcurrentWriteError, DatabaseConnectionError, DatabaseError
+from aerodb.errors import ConcurrentWriteError, DatabaseConnectionError, DatabaseError
 
 __all__ = ["Dialect", "PostgresDialect", "SQLiteDialect", "parse_url", "redact"]
 

@@ -17,13 +17,12 @@ from typing import Any
 
 import pandas as pd
 
-from ..errors import DatabaseError
-from .dialect import redact
-from .io.csv_records import write_csv
-from .io.daveml import write_daveml
-from .io.json_records import write_json
-from .query import query
-from .records import (
+from aerodb.db.dialect import redact
+from aerodb.db.io.csv_records import write_csv
+from aerodb.db.io.daveml import write_daveml
+from aerodb.db.io.json_records import write_json
+from aerodb.db.query import query
+from aerodb.db.records import (
     CONDITION_FIELDS,
     CONFIGURATION_FIELDS,
     SOURCE_FIELDS,
@@ -35,7 +34,8 @@ from .records import (
     Provenance,
     Source,
 )
-from .store import Commit, Database, format_time, open_db
+from aerodb.db.store import Commit, Database, format_time, open_db
+from aerodb.errors import DatabaseError
 
 __all__ = ["FORMATS", "ExportResult", "export", "records_from_frame"]
 

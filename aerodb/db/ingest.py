@@ -25,8 +25,7 @@ from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 from typing import Any
 
-from ..errors import IngestError
-from .records import (
+from aerodb.db.records import (
     KEY_COLUMNS,
     PAYLOAD_COLUMNS,
     CoefficientRecord,
@@ -36,7 +35,8 @@ from .records import (
     provenance_id,
     source_id,
 )
-from .store import DIMENSION_COLUMNS, Commit, Database, open_db
+from aerodb.db.store import DIMENSION_COLUMNS, Commit, Database, open_db
+from aerodb.errors import IngestError
 
 __all__ = ["IngestResult", "ingest_records", "retract_records", "stage"]
 

@@ -24,16 +24,16 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import DatabaseError
-from . import vocabulary as voc
-from .records import (
+from aerodb.db import vocabulary as voc
+from aerodb.db.records import (
     CONDITION_FIELDS,
     CONFIGURATION_FIELDS,
     MOMENT_REF_FIELDS,
     PAYLOAD_COLUMNS,
     SOURCE_FIELDS,
 )
-from .store import Commit, Database, open_db
+from aerodb.db.store import Commit, Database, open_db
+from aerodb.errors import DatabaseError
 
 __all__ = ["QUERY_COLUMNS", "DiffResult", "diff", "history", "query"]
 

@@ -34,8 +34,8 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
-from ..errors import IngestError, VocabularyError
-from . import vocabulary as voc
+from aerodb.db import vocabulary as voc
+from aerodb.errors import IngestError, VocabularyError
 
 __all__ = [
     "ACCEPTED_FIELDS",

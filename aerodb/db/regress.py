@@ -42,12 +42,12 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from ..errors import ConfigError, RegressionFailure
-from . import vocabulary as voc
-from .io.toml_tables import ReferenceTable, read_toml
-from .query import query
-from .records import CoefficientRecord
-from .store import Commit, Database, open_db
+from aerodb.db import vocabulary as voc
+from aerodb.db.io.toml_tables import ReferenceTable, read_toml
+from aerodb.db.query import query
+from aerodb.db.records import CoefficientRecord
+from aerodb.db.store import Commit, Database, open_db
+from aerodb.errors import ConfigError, RegressionFailure
 
 __all__ = ["DEFAULT_MATCH", "RegressionReport", "regress"]
 

@@ -32,8 +32,8 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from ..errors import SchemaError
-from .records import KEY_COLUMNS, PAYLOAD_COLUMNS
+from aerodb.db.records import KEY_COLUMNS, PAYLOAD_COLUMNS
+from aerodb.errors import SchemaError
 
 __all__ = [
     "LATEST_VERSION",

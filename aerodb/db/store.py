@@ -42,23 +42,23 @@ from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
 
-from ..errors import (
-    DatabaseError,
-    IntegrityCheckError,
-    RevertConflictError,
-    SchemaError,
-    TagError,
-    UnknownRefError,
-)
-from . import schema
-from .dialect import Dialect, parse_url, redact
-from .records import (
+from aerodb.db import schema
+from aerodb.db.dialect import Dialect, parse_url, redact
+from aerodb.db.records import (
     CONDITION_FIELDS,
     CONFIGURATION_FIELDS,
     SOURCE_FIELDS,
     digest,
     record_key,
     record_payload,
+)
+from aerodb.errors import (
+    DatabaseError,
+    IntegrityCheckError,
+    RevertConflictError,
+    SchemaError,
+    TagError,
+    UnknownRefError,
 )
 
 __all__ = [

@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from ..errors import VocabularyError
+from aerodb.errors import VocabularyError
 
 __all__ = [
     "COEFFICIENTS",

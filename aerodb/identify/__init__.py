@@ -27,9 +27,10 @@ Example
 
 from __future__ import annotations
 
-from .attitude_io import read_attitude
-from .case_io import read_case
-from .coefficients import (
+from aerodb.identify.attitude_io import read_attitude
+from aerodb.identify.attitude_record import AttitudeRecord
+from aerodb.identify.case_io import read_case
+from aerodb.identify.coefficients import (
     CM_Q_MEANING,
     NORMALISATION,
     ModelReference,
@@ -38,12 +39,11 @@ from .coefficients import (
     cm_alpha_from_b,
     cm_q_from_a,
 )
-from .epicyclic import EpicyclicFit, fit_epicyclic
-from .multi import joint_fit, pool, table2
-from .planar import PlanarFit, fit_planar
-from .record import AttitudeRecord
-from .reduction import identify
-from .result import Estimate, IdentificationResult, JointResult, Pooled, Provenance
+from aerodb.identify.epicyclic import EpicyclicFit, fit_epicyclic
+from aerodb.identify.multi import joint_fit, pool, table2
+from aerodb.identify.planar import PlanarFit, fit_planar
+from aerodb.identify.reduction import identify
+from aerodb.identify.result import Estimate, IdentificationResult, JointResult, Pooled, Provenance
 
 __all__ = [
     "CM_Q_MEANING",

@@ -1,6 +1,6 @@
 """Read an attitude table (CSV or Parquet) into an :class:`~.record.AttitudeRecord`.
 
-The table of the tracking step (:mod:`aerodb.stereo.attitude_io`) has the
+The table of the tracking step (:mod:`aerodb.stereo.attitude.table`) has the
 columns ``frame, t_s, roll_deg, pitch_deg, yaw_deg, …, alpha_deg, beta_deg,
 …``; this reader needs only ``t_s`` and ``alpha_deg`` (a hand-made or
 other tool's table works too) and uses ``beta_deg`` when it is there.  Other
@@ -21,9 +21,9 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import IdentificationError, InputFileError
-from ..stereo.attitude_io import METADATA_KEY
-from .record import AttitudeRecord
+from aerodb.errors import IdentificationError, InputFileError
+from aerodb.identify.attitude_record import AttitudeRecord
+from aerodb.stereo.attitude.table import METADATA_KEY
 
 __all__ = ["read_attitude", "sha256_of"]
 

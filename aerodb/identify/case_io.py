@@ -14,11 +14,10 @@ import tomllib
 from os import PathLike
 from pathlib import Path
 
+from aerodb.errors import ConfigError
+from aerodb.identify.coefficients import ModelReference
 from cfd_postproc.errors import CaseFileError
 from cfd_postproc.flow import FreeStream
-
-from ..errors import ConfigError
-from .coefficients import ModelReference
 
 __all__ = ["read_case"]
 

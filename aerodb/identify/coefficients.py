@@ -29,9 +29,8 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
+from aerodb.errors import ConfigError
 from cfd_postproc.flow import FreeStream
-
-from ..errors import ConfigError
 
 __all__ = [
     "CM_Q_MEANING",

@@ -35,10 +35,10 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.optimize import least_squares
 
-from ..errors import FitConvergenceError, IdentificationError
-from .planar import check_series, fit_planar
-from .spectral import Window, fft_frequency, select_window
-from .uncertainty import coloured_covariance, white_covariance
+from aerodb.errors import FitConvergenceError, IdentificationError
+from aerodb.identify.planar import check_series, fit_planar
+from aerodb.identify.spectral import Window, fft_frequency, select_window
+from aerodb.identify.uncertainty import coloured_covariance, white_covariance
 
 __all__ = [
     "EPI_PARAM_NAMES",

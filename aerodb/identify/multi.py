@@ -24,12 +24,12 @@ from numpy.typing import NDArray
 from scipy.optimize import least_squares
 from scipy.stats import t as student_t
 
-from ..errors import FitConvergenceError, IdentificationError
-from .coefficients import cm_alpha_scale, cm_q_scale
-from .planar import damped_sine, damped_sine_jacobian
-from .reduction import derived_estimates
-from .result import QUANTITIES, Estimate, IdentificationResult, JointResult, Pooled
-from .uncertainty import coloured_bracket
+from aerodb.errors import FitConvergenceError, IdentificationError
+from aerodb.identify.coefficients import cm_alpha_scale, cm_q_scale
+from aerodb.identify.planar import damped_sine, damped_sine_jacobian
+from aerodb.identify.reduction import derived_estimates
+from aerodb.identify.result import QUANTITIES, Estimate, IdentificationResult, JointResult, Pooled
+from aerodb.identify.uncertainty import coloured_bracket
 
 __all__ = ["joint_fit", "pool", "table2"]
 

@@ -18,9 +18,9 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
 
-from ..stereo.plots import save_figure  # noqa: E402
-from .record import AttitudeRecord  # noqa: E402
-from .result import IdentificationResult  # noqa: E402
+from aerodb.identify.attitude_record import AttitudeRecord  # noqa: E402
+from aerodb.identify.result import IdentificationResult  # noqa: E402
+from aerodb.stereo.attitude.plots import save_figure  # noqa: E402
 
 __all__ = ["plot_fits"]
 

@@ -15,21 +15,20 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from cfd_postproc.flow import FreeStream
-
-from .. import __version__
-from ..errors import AerodbError, IdentificationError
-from .coefficients import (
+from aerodb import __version__
+from aerodb.errors import AerodbError, IdentificationError
+from aerodb.identify.attitude_record import AttitudeRecord
+from aerodb.identify.coefficients import (
     CM_Q_MEANING,
     NORMALISATION,
     ModelReference,
     cm_alpha_scale,
     cm_q_scale,
 )
-from .epicyclic import EpicyclicFit, fit_epicyclic
-from .planar import PlanarFit, fit_planar
-from .record import AttitudeRecord
-from .result import Estimate, IdentificationResult, Provenance
+from aerodb.identify.epicyclic import EpicyclicFit, fit_epicyclic
+from aerodb.identify.planar import PlanarFit, fit_planar
+from aerodb.identify.result import Estimate, IdentificationResult, Provenance
+from cfd_postproc.flow import FreeStream
 
 __all__ = ["MODELS", "derived_estimates", "identify"]
 

@@ -14,7 +14,7 @@ import concurrent.futures as cf
 from collections.abc import Callable, Iterable, Iterator
 from typing import Any
 
-from ..errors import StereoError
+from aerodb.errors import StereoError
 
 __all__ = ["as_executor", "bounded_map"]
 

@@ -20,7 +20,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TypeVar
 
-from .. import __version__
+from aerodb import __version__
 
 __all__ = ["StepCache", "StepRecord", "hash_inputs"]
 

@@ -4,9 +4,9 @@ Per test, three cached steps:
 
 1. ``miro-render``: a synthetic recipe rendered to two MRAW recordings, the
    rig's calibration, the marker layout and the truth
-   (:func:`aerodb.stereo.recipe.render_recipe`); real tests skip it.  The
+   (:func:`aerodb.stereo.synthetic.recipe.render_recipe`); real tests skip it.  The
    files live in the cache folder, keyed by the recipe.
-2. ``miro-track``: the recording pair tracked (:func:`aerodb.stereo.pipeline.track`,
+2. ``miro-track``: the recording pair tracked (:func:`aerodb.stereo.tracking.pipeline.track`,
    chunks through a process pool) into the attitude table, keyed by the
    SHA-256 of the recordings, the calibration and the layout; the table is
    written to ``<out>/miro/<test>.parquet``.
@@ -28,13 +28,13 @@ from typing import Any
 
 import pandas as pd
 
-from ..errors import AerodbError, WorkflowError
-from ..identify import ModelReference, identify, joint_fit, pool, read_attitude, table2
-from ..identify.coefficients import cm_alpha_from_b, cm_q_from_a
-from ..identify.result import IdentificationResult, JointResult, Pooled
-from .cache import StepCache, hash_inputs
-from .records import miro_records
-from .studycase import MiroTest, StudyCase
+from aerodb.errors import AerodbError, WorkflowError
+from aerodb.identify import ModelReference, identify, joint_fit, pool, read_attitude, table2
+from aerodb.identify.coefficients import cm_alpha_from_b, cm_q_from_a
+from aerodb.identify.result import IdentificationResult, JointResult, Pooled
+from aerodb.workflow.cache import StepCache, hash_inputs
+from aerodb.workflow.coefficient_records import miro_records
+from aerodb.workflow.studycase import MiroTest, StudyCase
 
 __all__ = ["MiroResult", "MiroTestResult", "run_miro"]
 
@@ -102,11 +102,11 @@ def _progress_bar(say: Callable[[str], None], label: str) -> Callable[[int, int]
 def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
               executor: cf.Executor, workers: int | None,
               say: Callable[[str], None]) -> MiroTestResult:
-    from ..stereo.calibfile import load_calibration
-    from ..stereo.layout import read_layout
-    from ..stereo.pipeline import track
-    from ..stereo.recipe import SyntheticRecipe, render_recipe
-    from ..stereo.recording import RecordingPair, open_recording
+    from aerodb.stereo.attitude.layout import read_layout
+    from aerodb.stereo.calibration.calibfile import load_calibration
+    from aerodb.stereo.recordings.base import RecordingPair, open_recording
+    from aerodb.stereo.synthetic.recipe import SyntheticRecipe, render_recipe
+    from aerodb.stereo.tracking.pipeline import track
 
     flow, ref = case.miro_flow, _model_reference(case)
     where = f"{case.path} [miro.tests] {test.name!r}"
@@ -147,7 +147,7 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
         return res.table, res.stats
 
     table, stats = cache.get_or_compute("miro-track", inputs, params, do_track)
-    from ..stereo.attitude_io import write_attitude
+    from aerodb.stereo.attitude.table import write_attitude
 
     out.mkdir(parents=True, exist_ok=True)
     attitude_path = out / f"{test.name.strip('#') or 'test'}.parquet"

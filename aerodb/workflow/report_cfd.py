@@ -7,11 +7,10 @@ from collections.abc import Mapping
 import numpy as np
 import pandas as pd
 
+from aerodb.report import figures
+from aerodb.report.document import Report
 from cfd_postproc.study import CaseAnalysis
 from cfd_postproc.surface import Profile
-
-from ..report import figures
-from ..report.document import Report
 
 __all__ = ["add_cfd_sections"]
 

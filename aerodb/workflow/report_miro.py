@@ -5,12 +5,12 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 
-from ..db.io.toml_tables import read_toml
-from ..errors import AerodbError
-from ..report import figures
-from ..report.document import Report
-from .miro import MiroResult
-from .studycase import StudyCase
+from aerodb.db.io.toml_tables import read_toml
+from aerodb.errors import AerodbError
+from aerodb.report import figures
+from aerodb.report.document import Report
+from aerodb.workflow.miro import MiroResult
+from aerodb.workflow.studycase import StudyCase
 
 __all__ = ["add_miro_sections"]
 

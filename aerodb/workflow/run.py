@@ -30,20 +30,19 @@ from typing import Any
 
 import pandas as pd
 
+from aerodb import __version__
+from aerodb.db.ingest import IngestResult, ingest_records
+from aerodb.db.io.toml_tables import read_toml
+from aerodb.db.regress import RegressionReport, regress
+from aerodb.db.store import open_db
+from aerodb.errors import AerodbError, WorkflowError
+from aerodb.report.document import Report
+from aerodb.workflow.cache import StepCache, StepRecord, hash_inputs
+from aerodb.workflow.coefficient_records import cfd_records
+from aerodb.workflow.report_cfd import add_cfd_sections
+from aerodb.workflow.studycase import StudyCase, load_study_case
 from cfd_postproc.errors import CfdPostprocError
 from cfd_postproc.study import CaseAnalysis, analyse_case
-
-from .. import __version__
-from ..db.ingest import IngestResult, ingest_records
-from ..db.io.toml_tables import read_toml
-from ..db.regress import RegressionReport, regress
-from ..db.store import open_db
-from ..errors import AerodbError, WorkflowError
-from ..report.document import Report
-from .cache import StepCache, StepRecord, hash_inputs
-from .records import cfd_records
-from .report_cfd import add_cfd_sections
-from .studycase import StudyCase, load_study_case
 
 __all__ = ["StudyResult", "run_study"]
 
@@ -196,7 +195,7 @@ def run_study(
     # 2. MiRo -----------------------------------------------------------------------
     miro = None
     if case.miro_tests:
-        from .miro import run_miro
+        from aerodb.workflow.miro import run_miro
 
         say("miro: tracking and identifying the MiRo tests")
         t = time.perf_counter()
@@ -265,7 +264,7 @@ def _write_report(case, analysis, miro, ingest, regressions, steps, timings, out
     if analysis is not None:
         add_cfd_sections(rep, analysis, reference_columns=_reference_columns(case))
     if miro is not None:
-        from .report_miro import add_miro_sections
+        from aerodb.workflow.report_miro import add_miro_sections
 
         add_miro_sections(rep, case, miro)
     rep.heading("Provenance and steps")

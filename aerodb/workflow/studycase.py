@@ -49,11 +49,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from aerodb.errors import ConfigError
 from cfd_postproc.case import CfdCase, parse_case
 from cfd_postproc.errors import CaseFileError
 from cfd_postproc.flow import FreeStream
-
-from ..errors import ConfigError
 
 __all__ = ["MiroTest", "StudyCase", "load_study_case"]
 
@@ -171,7 +170,7 @@ def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTes
         if "calibration" in data or "layout" in data:
             raise _err(where, "a synthetic recipe renders its own calibration and layout: "
                               "remove 'calibration' and 'layout'")
-        from ..stereo.recipe import SyntheticRecipe
+        from aerodb.stereo.synthetic.recipe import SyntheticRecipe
 
         SyntheticRecipe.from_mapping(synthetic, where=f"{where} synthetic")  # fail early
     return MiroTest(

@@ -23,16 +23,16 @@ from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
-from ...errors import RecordFileError
-from ..records import CoefficientRecord
-from ._text import load_json
-from .csv_records import read_csv, write_csv
-from .daveml import read_daveml, verify_checkdata, write_daveml
-from .identify_json import records_from_identify
-from .json_records import FORMAT as RECORDS_FORMAT
-from .json_records import read_json, write_json
-from .sweep_json import is_sweep_document, records_from_sweep
-from .toml_tables import ReferenceTable, read_toml
+from aerodb.db.io._text import load_json
+from aerodb.db.io.csv_records import read_csv, write_csv
+from aerodb.db.io.daveml import read_daveml, verify_checkdata, write_daveml
+from aerodb.db.io.identify_json import records_from_identify
+from aerodb.db.io.json_records import FORMAT as RECORDS_FORMAT
+from aerodb.db.io.json_records import read_json, write_json
+from aerodb.db.io.sweep_json import is_sweep_document, records_from_sweep
+from aerodb.db.io.toml_tables import ReferenceTable, read_toml
+from aerodb.db.records import CoefficientRecord
+from aerodb.errors import RecordFileError
 
 __all__ = [
     "READERS",

@@ -7,7 +7,7 @@ import math
 from pathlib import Path
 from typing import Any
 
-from ...errors import IngestError, RecordFileError
+from aerodb.errors import IngestError, RecordFileError
 
 __all__ = ["finite_number", "load_json", "read_text"]
 

@@ -27,8 +27,8 @@ import io
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
-from ...errors import RecordFileError
-from ..records import (
+from aerodb.db.io._text import read_text
+from aerodb.db.records import (
     ACCEPTED_FIELDS,
     NUMERIC_FIELDS,
     ROW_FIELDS,
@@ -36,7 +36,7 @@ from ..records import (
     record_from_row,
     record_to_row,
 )
-from ._text import read_text
+from aerodb.errors import RecordFileError
 
 __all__ = ["format_csv", "read_csv", "write_csv"]
 

@@ -42,9 +42,8 @@ from typing import Any
 
 import numpy as np
 
-from ...errors import CheckDataError, RecordFileError
-from .. import vocabulary as voc
-from ..records import (
+from aerodb.db import vocabulary as voc
+from aerodb.db.records import (
     CoefficientRecord,
     Condition,
     Configuration,
@@ -52,6 +51,7 @@ from ..records import (
     Provenance,
     Source,
 )
+from aerodb.errors import CheckDataError, RecordFileError
 
 __all__ = ["NAMESPACE", "read_daveml", "verify_checkdata", "write_daveml"]
 

@@ -21,9 +21,9 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
-from ...errors import RecordFileError
-from ..records import CoefficientRecord, record_from_row, record_to_row
-from ._text import load_json
+from aerodb.db.io._text import load_json
+from aerodb.db.records import CoefficientRecord, record_from_row, record_to_row
+from aerodb.errors import RecordFileError
 
 __all__ = ["FORMAT", "read_json", "records_to_json", "write_json"]
 

@@ -32,10 +32,17 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-from ... import __version__
-from ...errors import IngestError, RecordFileError
-from ..records import CoefficientRecord, Condition, Configuration, InputFile, Provenance, Source
-from ._text import finite_number, load_json
+from aerodb import __version__
+from aerodb.db.io._text import finite_number, load_json
+from aerodb.db.records import (
+    CoefficientRecord,
+    Condition,
+    Configuration,
+    InputFile,
+    Provenance,
+    Source,
+)
+from aerodb.errors import IngestError, RecordFileError
 
 __all__ = [
     "FORMAT",

@@ -47,9 +47,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ...errors import IngestError, RecordFileError
-from ..records import ACCEPTED_FIELDS, CoefficientRecord, record_from_row
-from ._text import read_text
+from aerodb.db.io._text import read_text
+from aerodb.db.records import ACCEPTED_FIELDS, CoefficientRecord, record_from_row
+from aerodb.errors import IngestError, RecordFileError
 
 __all__ = ["ReferenceTable", "read_toml"]
 

@@ -22,7 +22,7 @@ from aerodb.cli import cli
 from aerodb.db.ingest import ingest_records
 from aerodb.db.query import query
 from aerodb.db.store import open_db
-from aerodb.workflow.records import cfd_records
+from aerodb.workflow.coefficient_records import cfd_records
 from cfd_postproc.case import load_case
 from cfd_postproc.cli import cli as cfd_cli
 from cfd_postproc.study import analyse_case

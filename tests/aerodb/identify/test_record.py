@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from aerodb.errors import IdentificationError
-from aerodb.identify.record import AttitudeRecord
+from aerodb.identify.attitude_record import AttitudeRecord
 
 
 def test_gaps_are_skipped_and_counted():

@@ -6,8 +6,8 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from aerodb.stereo.synth import Sensor, render_target, stereo_rig
-from aerodb.stereo.target import cube_target
+from aerodb.stereo.calibration.target import cube_target
+from aerodb.stereo.synthetic.raytrace import Sensor, render_target, stereo_rig
 
 SQUARE = 0.01
 SQUARES = 8
@@ -58,7 +58,7 @@ def rng() -> np.random.Generator:
 # ------------------------------------------------ synthetic MiRo recordings (tracking)
 import concurrent.futures as _cf  # noqa: E402
 
-from aerodb.stereo.recipe import SyntheticRecipe, render_recipe  # noqa: E402
+from aerodb.stereo.synthetic.recipe import SyntheticRecipe, render_recipe  # noqa: E402
 
 #: a short paper-like test: 2°, 29.7 Hz, A = −11 1/s, roll drift, 2000 fps, 1024 × 256
 SHORT_RECIPE = dict(duration_s=0.06, t_perturbation_s=0.0, phase_deg=30.0, seed=3)

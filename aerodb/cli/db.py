@@ -1,0 +1,632 @@
+"""``aerodb`` subcommands of the coefficient database (registered in :mod:`aerodb.cli`).
+
+``init``, ``ingest``, ``query``, ``log``, ``diff``, ``tag``, ``revert``,
+``export`` and ``regress``.  The database is the group option ``--db`` (env
+``AERODB_URL``, default ``./aerodb.sqlite``).  Exit codes: 0 success; 1 bad data,
+a failed regression or a database error (message on stderr); 2 bad usage.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import sys
+from collections.abc import Callable, Iterator, Sequence
+from contextlib import contextmanager
+from typing import Any
+
+import click
+import pandas as pd
+
+from aerodb.cli import DEFAULT_DB, run_safely
+from aerodb.db import vocabulary as voc
+from aerodb.db.dialect import redact
+from aerodb.db.export import FORMATS, export, records_from_frame
+from aerodb.db.ingest import ingest_records
+from aerodb.db.io import read_records
+from aerodb.db.io.csv_records import format_csv
+from aerodb.db.io.json_records import records_to_json
+from aerodb.db.query import diff, query
+from aerodb.db.regress import regress
+from aerodb.db.store import Commit, Database, open_db
+
+__all__ = [
+    "diff_cmd",
+    "export_cmd",
+    "ingest_cmd",
+    "init_cmd",
+    "log_cmd",
+    "query_cmd",
+    "regress_cmd",
+    "revert_cmd",
+    "tag_cmd",
+]
+
+
+def _url(ctx: click.Context) -> str:
+    obj = ctx.find_root().obj or {}
+    return str(obj.get("db_url", DEFAULT_DB))
+
+
+@contextmanager
+def _db(ctx: click.Context, *, create: bool = False) -> Iterator[Database]:
+    db = run_safely(open_db, _url(ctx), create=create)
+    try:
+        yield db
+    finally:
+        db.close()
+
+
+def _safe(func: Callable[..., Any]) -> Callable[..., Any]:
+    """Turn an :class:`~aerodb.errors.AerodbError` into a message on stderr and exit 1."""
+
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        return run_safely(func, *args, **kwargs)
+
+    wrapper.__name__ = func.__name__
+    wrapper.__doc__ = func.__doc__
+    return wrapper
+
+
+def _fmt(x: Any) -> str:
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return ""
+    if isinstance(x, float):
+        return f"{x:.6g}"
+    return str(x)
+
+
+def _echo_table(df: pd.DataFrame) -> None:
+    if df.empty:
+        return
+    text = df.map(_fmt).to_string(index=False)
+    click.echo(text)
+
+
+def _echo_json(obj: Any) -> None:
+    click.echo(json.dumps(obj, indent=1, ensure_ascii=False, default=str))
+
+
+def _commit_line(c: Commit, tags: Sequence[str] = ()) -> str:
+    tag = f" ({', '.join(tags)})" if tags else ""
+    return f"{c.short}{tag} {c.committed_at} {c.author} +{c.n_added} -{c.n_removed} {c.message}"
+
+
+# ------------------------------------------------------------------ init
+@click.command("init")
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@click.pass_context
+@_safe
+def init_cmd(ctx: click.Context, as_json: bool) -> None:
+    """Create the database, or migrate its schema to this version of aerodb.
+
+    Safe to run again: an up-to-date database is left as it is.
+
+    \b
+    Example:
+      aerodb --db study.sqlite init
+      aerodb --db postgresql://me@dbhost/aero init
+    """
+    url = _url(ctx)
+    with _db(ctx, create=True) as db:
+        out = {
+            "database": redact(url),
+            "backend": db.dialect.name,
+            "schema_version": db.schema_version,
+        }
+    if as_json:
+        _echo_json(out)
+    else:
+        click.echo(
+            f"{out['backend']} database {out['database']} is at schema v{out['schema_version']}"
+        )
+
+
+def _identify_context(
+    case_path: str | None,
+    model_name: str | None,
+    variant: str | None,
+    cg_x_m: float | None,
+    facility: str,
+    no_pooled: bool,
+) -> dict[str, Any]:
+    """Keyword arguments of records_from_identify from --case or --model."""
+    from aerodb.db.records import Configuration
+
+    common: dict[str, Any] = {"facility": facility, "include_pooled": not no_pooled}
+    if model_name:
+        conf = Configuration(model=model_name, variant=variant or "cavity", cg_x_m=cg_x_m,
+                             cg_datum=None if cg_x_m is None else "base")
+        return {"configuration": conf, "moment_ref_x_m": cg_x_m,
+                "moment_ref_datum": None if cg_x_m is None else "base", **common}
+    from aerodb.workflow.coefficient_records import case_configuration, miro_test_labels
+    from aerodb.workflow.studycase import load_study_case
+
+    case = load_study_case(case_path)
+    m = case.cfd.model
+    conf = case_configuration(case.cfd, variant or case.miro_variant)
+    # The flow and d, S come from each test's provenance: they are what the
+    # coefficients were computed with; the case says what was tested, the names
+    # of its tests and which of them are synthetic.
+    return {"configuration": conf, "moment_ref_x_m": m.x_from_base_m(m.cg_m),
+            "moment_ref_datum": "base", "tests": miro_test_labels(case), **common}
+
+
+# ---------------------------------------------------------------- ingest
+@click.command("ingest")
+@click.argument("files", nargs=-1, required=True, type=click.Path(dir_okay=False))
+@click.option("-m", "--message", required=True, help="Commit message (what and why).")
+@click.option(
+    "--author", default=None, help="Commit author [default: $AERODB_AUTHOR or the login name]."
+)
+@click.option(
+    "--case",
+    "case_path",
+    type=click.Path(exists=True),
+    help="Case folder or case.toml: the model (name, CG, geometry) of identification results.",
+)
+@click.option("--model", "model_name", help="Model name of identification results (no --case).")
+@click.option(
+    "--variant",
+    help="Variant the identification results were measured on "
+    "[default: the case's [miro] variant, else cavity].",
+)
+@click.option(
+    "--cg-x",
+    "cg_x_m",
+    type=float,
+    help="Rotation point (CG) as distance from the base [m], with --model.",
+)
+@click.option(
+    "--facility",
+    default="MiRo rig",
+    show_default=True,
+    help="Facility of identification results.",
+)
+@click.option(
+    "--no-pooled",
+    is_flag=True,
+    help="Ingest the tests of identification results, not their pooled and joint estimates.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@click.pass_context
+@_safe
+def ingest_cmd(
+    ctx: click.Context,
+    files: tuple[str, ...],
+    message: str,
+    author: str | None,
+    case_path: str | None,
+    model_name: str | None,
+    variant: str | None,
+    cg_x_m: float | None,
+    facility: str,
+    no_pooled: bool,
+    as_json: bool,
+) -> None:
+    """Add values from files (CSV, TOML, JSON, DAVE-ML) in one commit.
+
+    All files go into one commit, or none: a file that does not parse, an
+    unknown coefficient, a missing unit or reference point, or two conflicting
+    values for the same key stop the ingest and nothing is written.  Values
+    already stored as given add nothing; when nothing changes, no commit is
+    made (exit 0).
+
+    JSON files may be aerodb.records documents (aerodb export), CFD results
+    (cfd-postproc sweep --json: self-describing) or identification results
+    (aerodb identify --json: flow and reference values inside, but not the
+    model: give --case, or --model and --variant).
+
+    \b
+    Examples:
+      aerodb ingest cases/drev_isl_m2/reference/*.toml -m "Paper Tables 1 and 2"
+      cfd-postproc sweep cases/drev_isl_m2 --json > sweep.json
+      aerodb ingest sweep.json -m "OpenFOAM sweep"
+      aerodb identify test2.parquet --case cases/drev_isl_m2/case.toml --json > id.json
+      aerodb ingest id.json --case cases/drev_isl_m2 -m "MiRo test 2"
+    """
+    if model_name and case_path:
+        raise click.UsageError("give --case or --model, not both")
+    if cg_x_m is not None and not model_name:
+        raise click.UsageError("--cg-x goes with --model (a case gives its CG)")
+    if variant and not (model_name or case_path):
+        raise click.UsageError("--variant goes with --case or --model (identification results)")
+    identify = None
+    if case_path or model_name:
+        identify = run_safely(
+            _identify_context, case_path, model_name, variant, cg_x_m, facility, no_pooled
+        )
+    records = []
+    for f in files:
+        records += read_records(f, identify=identify)
+    with _db(ctx) as db:
+        bar = None
+        last = 0
+
+        def progress(done: int, total: int) -> None:
+            nonlocal bar, last
+            if total < 5000:
+                return
+            if bar is None:
+                bar = click.progressbar(length=total, label="writing values", file=sys.stderr)
+                bar.__enter__()
+            bar.update(done - last)
+            last = done
+
+        try:
+            result = ingest_records(db, records, message=message, author=author, progress=progress)
+        finally:
+            if bar is not None:
+                bar.__exit__(None, None, None)
+    if as_json:
+        _echo_json(result.as_dict())
+    elif result.commit is None:
+        click.echo(f"nothing to commit: all {result.n_records} values are already stored as given")
+    else:
+        click.echo(
+            f"committed {result.commit.short}: {result.n_added} added, {result.n_changed} changed, "
+            f"{result.n_unchanged} unchanged"
+        )
+
+
+# ----------------------------------------------------------------- query
+_TABLE_COLUMNS = [
+    "coefficient",
+    "value",
+    "unit",
+    "model",
+    "variant",
+    "mach",
+    "alpha_deg",
+    "source_kind",
+    "test_number",
+    "moment_ref",
+    "uncertainty",
+    "grade",
+    "rating",
+    "commit",
+]
+
+
+def _filter_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    kinds = ", ".join(voc.SOURCE_KINDS)
+    for opt in reversed(
+        [
+            click.option(
+                "--coef",
+                "coefficient",
+                multiple=True,
+                help="Coefficient (Cmα or cm_alpha); repeatable.",
+            ),
+            click.option(
+                "--config",
+                "configuration",
+                multiple=True,
+                help="Configuration (model) name; repeatable.",
+            ),
+            click.option(
+                "--variant", multiple=True, help="Variant (reference, cavity, ...); repeatable."
+            ),
+            click.option(
+                "--source", "source_kind", multiple=True, help=f"Source kind ({kinds}); repeatable."
+            ),
+            click.option(
+                "--mach-min", type=float, default=None, help="Lowest Mach number (inclusive)."
+            ),
+            click.option(
+                "--mach-max", type=float, default=None, help="Highest Mach number (inclusive)."
+            ),
+        ]
+    ):
+        func = opt(func)
+    return func
+
+
+def _filters(**kw: Any) -> dict[str, Any]:
+    return {
+        k: (list(v) if isinstance(v, tuple) else v) for k, v in kw.items() if v not in (None, ())
+    }
+
+
+@click.command("query")
+@_filter_options
+@click.option(
+    "--as-of", "as_of", default=None, help="Commit, tag, HEAD~N or ISO time [default: HEAD]."
+)
+@click.option(
+    "--format",
+    "fmt",
+    type=click.Choice(["table", "csv", "json"]),
+    default="table",
+    show_default=True,
+)
+@click.option("--json", "as_json", is_flag=True, help="Same as --format json.")
+@click.pass_context
+@_safe
+def query_cmd(
+    ctx: click.Context, as_of: str | None, fmt: str, as_json: bool, **filters: Any
+) -> None:
+    """Show values as of a commit, filtered by coefficient, configuration, variant, source, Mach.
+
+    ``--format csv`` and ``json`` print the files ``aerodb ingest`` reads.
+
+    \b
+    Example:
+      aerodb query --coef Cmα --config DREV-ISL --mach-min 1.9 --mach-max 2.1
+      aerodb query --coef cm_q --source wind_tunnel --as-of paper-v1 --format csv
+    """
+    with _db(ctx) as db:
+        df = query(db, as_of=as_of, **_filters(**filters))
+    fmt = "json" if as_json else fmt
+    if fmt == "json":
+        records = records_from_frame(df)
+        _echo_json(
+            records_to_json(
+                records,
+                extra=[
+                    {"db_key": k, "db_commit": c}
+                    for k, c in zip(df["key"], df["commit"], strict=True)
+                ],
+            )
+        )
+    elif fmt == "csv":
+        click.echo(format_csv(records_from_frame(df)), nl=False)
+    elif df.empty:
+        click.echo("no values match")
+    else:
+        show = df.assign(
+            alpha_deg=df["alpha_rad"].map(lambda a: a if pd.isna(a) else math.degrees(a)),
+            commit=df["commit"].str[:12],
+        )
+        _echo_table(show[_TABLE_COLUMNS])
+
+
+# ------------------------------------------------------------------- log
+@click.command("log")
+@click.option(
+    "-n", "--max-count", type=click.IntRange(min=1), default=None, help="Show at most N commits."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the commits as JSON.")
+@click.pass_context
+@_safe
+def log_cmd(ctx: click.Context, max_count: int | None, as_json: bool) -> None:
+    """List the commits, newest first, with their tags and counts of added/removed values.
+
+    \b
+    Example:
+      aerodb log -n 5
+    """
+    with _db(ctx) as db:
+        commits = db.log(max_count)
+        tags: dict[str, list[str]] = {}
+        for t in db.tags():
+            tags.setdefault(t.commit_id, []).append(t.name)
+    if as_json:
+        _echo_json([{**c.as_dict(), "tags": tags.get(c.id, [])} for c in commits])
+        return
+    if not commits:
+        click.echo("no commits yet")
+    for c in commits:
+        click.echo(_commit_line(c, tags.get(c.id, [])))
+
+
+# ------------------------------------------------------------------ diff
+@click.command("diff")
+@click.argument("ref_a")
+@click.argument("ref_b")
+@_filter_options
+@click.option(
+    "--atol",
+    type=click.FloatRange(min=0),
+    default=0.0,
+    show_default=True,
+    help="Ignore value changes up to this absolute amount (per rad).",
+)
+@click.option(
+    "--rtol",
+    type=click.FloatRange(min=0),
+    default=0.0,
+    show_default=True,
+    help="... plus this fraction of the old value.",
+)
+@click.option("--exit-code", is_flag=True, help="Exit 1 when there are differences.")
+@click.option("--json", "as_json", is_flag=True, help="Print the differences as JSON.")
+@click.pass_context
+@_safe
+def diff_cmd(
+    ctx: click.Context,
+    ref_a: str,
+    ref_b: str,
+    atol: float,
+    rtol: float,
+    exit_code: bool,
+    as_json: bool,
+    **filters: Any,
+) -> None:
+    """Values added, removed and changed between REF_A and REF_B, with their deltas.
+
+    REF is a commit id (or 4+ leading hex digits), a tag, HEAD, HEAD~N or an ISO
+    time.  With --atol/--rtol, value changes within the tolerance are counted but
+    not listed.
+
+    \b
+    Example:
+      aerodb diff paper-v1 HEAD --coef Cmα --rtol 0.01
+    """
+    with _db(ctx) as db:
+        d = diff(db, ref_a, ref_b, atol=atol, rtol=rtol, **_filters(**filters))
+    summary = {
+        "a": d.a.id,
+        "b": d.b.id,
+        "added": d.n_added,
+        "removed": d.n_removed,
+        "changed": d.n_changed,
+        "within_tolerance": d.n_within_tolerance,
+    }
+    if as_json:
+        _echo_json({**summary, "changes": json.loads(d.table.to_json(orient="records"))})
+    else:
+        click.echo(
+            f"{d.a.short}..{d.b.short}: {d.n_added} added, {d.n_removed} removed, "
+            f"{d.n_changed} changed"
+            + (f" ({d.n_within_tolerance} within tolerance)" if d.n_within_tolerance else "")
+        )
+        _echo_table(d.table.drop(columns=["key", "program", "facility", "alpha_rad"]))
+    if exit_code and not d.identical:
+        ctx.exit(1)
+
+
+# ------------------------------------------------------------------- tag
+@click.command("tag")
+@click.argument("name", required=False)
+@click.argument("ref", required=False, default="HEAD")
+@click.option(
+    "-m", "--message", default="", help="What the tag marks (e.g. the published version)."
+)
+@click.option(
+    "--author", default=None, help="Tag author [default: $AERODB_AUTHOR or the login name]."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print as JSON.")
+@click.pass_context
+@_safe
+def tag_cmd(
+    ctx: click.Context, name: str | None, ref: str, message: str, author: str | None, as_json: bool
+) -> None:
+    """Name commit REF (default HEAD) NAME; without NAME, list the tags.  Tags never move.
+
+    \b
+    Example:
+      aerodb tag paper-v1 -m "values of the submitted paper"
+      aerodb tag
+    """
+    with _db(ctx) as db:
+        if name is None:
+            tags = db.tags()
+            if as_json:
+                _echo_json([t.__dict__ for t in tags])
+            for t in [] if as_json else tags:
+                click.echo(
+                    f"{t.name} -> {t.commit_id[:12]} {t.created_at} {t.author} {t.message}".rstrip()
+                )
+            return
+        tag = db.tag(name, ref, message=message, author=author)
+    if as_json:
+        _echo_json(tag.__dict__)
+    else:
+        click.echo(f"tagged {tag.commit_id[:12]} as {tag.name}")
+
+
+# ---------------------------------------------------------------- revert
+@click.command("revert")
+@click.argument("ref")
+@click.option("-m", "--message", required=True, help="Commit message of the revert.")
+@click.option(
+    "--author", default=None, help="Commit author [default: $AERODB_AUTHOR or the login name]."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the new commit as JSON.")
+@click.pass_context
+@_safe
+def revert_cmd(
+    ctx: click.Context, ref: str, message: str, author: str | None, as_json: bool
+) -> None:
+    """Undo the changes of commit REF in a new commit (history is kept).
+
+    Refused, with the values named, when a later commit changed the same values.
+
+    \b
+    Example:
+      aerodb revert 3fa1c2 -m "the run used the wrong reference area"
+    """
+    with _db(ctx) as db:
+        commit = db.revert(ref, message, author=author)
+    if as_json:
+        _echo_json(commit.as_dict())
+    else:
+        click.echo(
+            f"committed {commit.short}: reverts {(commit.reverts_id or '')[:12]}, "
+            f"+{commit.n_added} -{commit.n_removed}"
+        )
+
+
+# ---------------------------------------------------------------- export
+@click.command("export")
+@click.option("--format", "fmt", type=click.Choice(FORMATS), required=True, help="File format.")
+@click.option(
+    "--as-of", "as_of", default=None, help="Commit, tag, HEAD~N or ISO time [default: HEAD]."
+)
+@click.option(
+    "--out",
+    "out",
+    required=True,
+    type=click.Path(dir_okay=False, writable=True),
+    help="Output file.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
+@click.pass_context
+@_safe
+def export_cmd(ctx: click.Context, fmt: str, as_of: str | None, out: str, as_json: bool) -> None:
+    """Write the values as of a commit to CSV, JSON or DAVE-ML (tables, provenance, checkData).
+
+    Every format reads back with ``aerodb ingest`` (DAVE-ML: .dml or .xml).
+
+    \b
+    Example:
+      aerodb export --format daveml --as-of paper-v1 --out drev_isl.dml
+    """
+    with _db(ctx) as db:
+        res = export(db, fmt, out, as_of=as_of)
+    info = {
+        "path": res.path,
+        "format": res.format,
+        "values": res.n_values,
+        "tables": res.n_tables,
+        "commit": res.commit.id,
+    }
+    if as_json:
+        _echo_json(info)
+    else:
+        tables = f" in {res.n_tables} tables" if fmt == "daveml" else ""
+        click.echo(f"wrote {res.n_values} values{tables} as of {res.commit.short} to {res.path}")
+
+
+# --------------------------------------------------------------- regress
+@click.command("regress")
+@click.argument("reference", type=click.Path(exists=True, dir_okay=False))
+@click.option(
+    "--as-of", "as_of", default=None, help="Commit, tag, HEAD~N or ISO time [default: HEAD]."
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the comparisons as JSON.")
+@click.pass_context
+@_safe
+def regress_cmd(ctx: click.Context, reference: str, as_of: str | None, as_json: bool) -> None:
+    """Compare database values with a reference table; exit 1 when any is out of tolerance.
+
+    REFERENCE is a TOML reference table with a [regress] section (tolerances per
+    coefficient, which database values to compare); see aerodb/db/regress.py.
+
+    \b
+    Example:
+      aerodb regress cases/basic_finner/reference/table9.toml --as-of HEAD
+    """
+    with _db(ctx) as db:
+        rep = regress(db, reference, as_of=as_of)
+    if as_json:
+        _echo_json(
+            {
+                "reference": rep.reference,
+                "commit": rep.commit.id,
+                "passed": rep.passed,
+                "failed": rep.n_failed,
+                "comparisons": json.loads(rep.table.to_json(orient="records")),
+            }
+        )
+    else:
+        _echo_table(rep.table)
+        counts = rep.table["status"].value_counts()
+        statuses = ("pass", "FAIL", "missing", "skipped")
+        parts = [f"{int(counts.get(k, 0))} {k.lower()}" for k in statuses]
+        verdict = "PASSED" if rep.passed else "FAILED"
+        why = "" if rep.n_compared else " (nothing was compared)"
+        click.echo(f"{verdict}{why}: {', '.join(parts)} (as of {rep.commit.short})")
+    if not rep.passed:
+        ctx.exit(1)

@@ -2,9 +2,11 @@
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 from pathlib import Path
+from typing import NoReturn
 
 import pytest
 
@@ -60,3 +62,80 @@ def samples_dir() -> Path:
 def repo_root() -> Path:
     """The repository's root folder."""
     return REPO
+
+
+# --------------------------------------------------------------------------- services
+# One rule for every service the tests need (PostgreSQL, Chromium, ...): with ``CI``
+# set to anything non-empty a missing service is an error, never a skip.  CI runners
+# set CI to different spellings ("true", "1", "yes", "on"...); reading only some of them
+# once let 68 PostgreSQL cases skip quietly, so any non-empty value counts.
+# Used by tests/aerodb/db/conftest.py; tests/aerodb/workflow/test_report_browser.py
+# (Chromium) should call ``missing_service`` too instead of reading CI itself.
+
+
+def ci_requires_services() -> bool:
+    """Whether a missing service must fail the test: ``CI`` is set and non-empty."""
+    return os.environ.get("CI", "") != ""
+
+
+def missing_service(what: str, how: str) -> NoReturn:
+    """Fail (under CI) or skip (locally) a test whose service ``what`` is absent.
+
+    Parameters
+    ----------
+    what : str
+        What is missing, e.g. ``"AERODB_TEST_PG_URL is not"`` or ``"chromium is not
+        installed"``; the failure reads ``CI is set but {what}: {how}``.
+    how : str
+        How to provide it (for the failure) and, locally, why the test was skipped.
+    """
+    if ci_requires_services():
+        pytest.fail(f"CI is set but {what}: {how}", pytrace=False)
+    pytest.skip(how)
+
+
+# ------------------------------------------------------------------------------ skips
+# A skip that is not on this allow-list makes .ci/run fail.  Each entry is a marker and
+# the reason tests carrying it may skip in CI.  Nothing else may skip there: a skipped
+# test is a test that did not run.
+ALLOWED_SKIP_MARKERS: dict[str, str] = {
+    "openfoam": "needs OpenFOAM executables, which CI never installs (README, tests/data)",
+}
+SKIP_REPORT_ENV = "AERODB_SKIP_REPORT"
+"""With this variable set to a path, the session writes every skip there as JSON (.ci/run)."""
+
+
+def _skip_reason(report: pytest.CollectReport | pytest.TestReport) -> str:
+    longrepr = report.longrepr
+    if isinstance(longrepr, tuple) and len(longrepr) == 3:
+        return str(longrepr[2]).removeprefix("Skipped: ")
+    return str(longrepr)
+
+
+def _allowed_marker(report: pytest.CollectReport | pytest.TestReport) -> str | None:
+    keywords = getattr(report, "keywords", {}) or {}
+    return next((m for m in ALLOWED_SKIP_MARKERS if m in keywords), None)
+
+
+_SKIPS: list[dict[str, str | None]] = []  # this process's skips, in report order
+
+
+def pytest_collectreport(report: pytest.CollectReport) -> None:
+    # a module-level skip (importorskip, pytest.skip(allow_module_level=True)) hides
+    # every test of the module: never allowed, whatever the markers
+    if report.skipped:
+        _SKIPS.append({"nodeid": report.nodeid, "reason": _skip_reason(report),
+                       "allowed_by": None})  # fmt: skip
+
+
+def pytest_runtest_logreport(report: pytest.TestReport) -> None:
+    if report.skipped and not hasattr(report, "wasxfail"):
+        _SKIPS.append({"nodeid": report.nodeid, "reason": _skip_reason(report),
+                       "allowed_by": _allowed_marker(report)})  # fmt: skip
+
+
+def pytest_sessionfinish(session: pytest.Session) -> None:
+    path = os.environ.get(SKIP_REPORT_ENV)
+    if not path or hasattr(session.config, "workerinput"):
+        return  # xdist workers' reports reach the controller, which writes the file
+    Path(path).write_text(json.dumps(_SKIPS, indent=1) + "\n")

@@ -4,7 +4,8 @@ The PostgreSQL server comes from ``AERODB_TEST_PG_URL`` (``.ci/run`` starts a
 throw-away one and exports it).  Each test gets its own schema in that database
 (through libpq's ``options=-c search_path=...``), so tests run in parallel and
 leave nothing behind.  Without the variable the PostgreSQL cases are skipped
-locally, and *fail* under CI (``CI`` set), so the back end can never go untested.
+locally, and *fail* under CI (``CI`` set to anything non-empty: the rule of
+``tests/conftest.py``), so the back end can never go untested.
 """
 
 from __future__ import annotations
@@ -21,6 +22,7 @@ import pytest
 from aerodb.db.records import CoefficientRecord, Condition, Configuration, Provenance, Source
 from aerodb.db.store import Database, open_db
 from aerodb.db.vocabulary import canonical_coefficient
+from tests.conftest import missing_service
 
 PG_ENV = "AERODB_TEST_PG_URL"
 BACKENDS = [
@@ -32,12 +34,12 @@ BACKENDS = [
 def _pg_base() -> str:
     url = os.environ.get(PG_ENV, "").strip()
     if not url:
-        if os.environ.get("CI", "").lower() in ("1", "true", "yes"):
-            pytest.fail(
-                f"CI is set but {PG_ENV} is not: the PostgreSQL tests must run in CI "
-                "(.ci/run starts a server)"
-            )
-        pytest.skip(f"set {PG_ENV} to a PostgreSQL URL to run the PostgreSQL cases")
+        # the suite's one rule (tests/conftest.py): any non-empty CI makes this a failure
+        missing_service(
+            f"{PG_ENV} is not",
+            f"set {PG_ENV} to a PostgreSQL URL to run the PostgreSQL cases "
+            "(.ci/run starts a throw-away server)",
+        )
     return url
 
 

@@ -8,7 +8,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-sc = pytest.importorskip("solver_coefficients")
+# The project's own script (cases/tools, on sys.path by tests/cases/conftest.py):
+# imported, never importorskip-ed, so a moved or broken script fails here.
+import solver_coefficients as sc
 
 REPO = Path(__file__).resolve().parents[2]
 DREV = REPO / "cases" / "drev_isl_m2"

@@ -5,14 +5,16 @@ from __future__ import annotations
 import math
 import re
 
+# finned_body, foam_case and run_case are the project's own scripts (cases/tools, put
+# on sys.path by tests/cases/conftest.py): imported, never importorskip-ed, so a moved
+# or broken script fails here.
+import finned_body
+import foam_case
 import numpy as np
 import pytest
+import run_case
 
 from cfd_postproc.flow import FreeStream
-
-finned_body = pytest.importorskip("finned_body")
-foam_case = pytest.importorskip("foam_case")
-run_case = pytest.importorskip("run_case")
 
 
 def _body():

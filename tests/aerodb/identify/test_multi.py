@@ -1,4 +1,4 @@
-"""Several tests: pooled estimate, joint fit (against curve_fit), Table 2."""
+"""Several tests: pooled estimate, joint fit (against curve_fit), Table 2 from the printed f and A."""
 
 from __future__ import annotations
 
@@ -20,7 +20,11 @@ CMA_TRUE, CMQ_TRUE = -4.50, -37.2
 
 @pytest.fixture(scope="module")
 def three_tests():
-    """Three tests with the same coefficients at three free streams, like Table 2."""
+    """Three tests with the same coefficients at three free streams, like Table 2.
+
+    Made through conftest.paper_ab (Eqs 13/14 written in the tests), so what uses them
+    is a closure test of pooling and joint fitting, or a comparison with a peer fit.
+    """
     out = []
     rng = np.random.default_rng(42)
     fs = 5000
@@ -92,7 +96,12 @@ def test_joint_fit_matches_curve_fit_peer(three_tests):
     assert "A_per_s" not in joint.estimates  # three free streams: no shared A
 
 
-def test_joint_fit_with_shared_conditions_gives_a_and_b(three_tests, paper_flow, paper_ref):
+def test_closure_joint_fit_with_shared_conditions_gives_a_and_b(three_tests, paper_flow, paper_ref):
+    """Closure test: records made with conftest.paper_ab's A and B come back as that A.
+
+    It checks that the joint fit reports the shared A and B (and B² = ω0² − A²), not
+    the equations, which both sides share.
+    """
     a, b = paper_ab(CMA_TRUE, CMQ_TRUE)
     rng = np.random.default_rng(3)
     res = []
@@ -130,22 +139,67 @@ def test_table2_shape(three_tests):
     assert np.isnan(df.loc["joint", "frequency_hz"])
 
 
-def test_paper_table2_reproduction(paper_flow, paper_ref):
-    """Table 2 from synthetic tests at the printed frequencies: #2 and #3 close, #1 does not."""
+# The paper's Table 2 as printed (§4.4): frequency f [Hz], Cmα, Cmq (test #1 has none).
+PRINTED = {"#1": (29.60, -4.52, None), "#2": (29.86, -4.55, -37.1), "#3": (29.53, -4.45, -37.3)}
+# The damping A [1/s] each printed Cmq stands for on the CFD free stream, from
+# reference-aero-data.md §1.3 (computed there by its own script, not by this package).
+# The paper prints no usable A: its "A = 185 rad/s" is B = 2π·29.6 (see
+# test_coefficients.py::test_paper_cm_q_and_a); #1 is given #2's damping.
+A_NOTES = {"#1": -11.09, "#2": -11.09, "#3": -11.15}
+# Half a unit of the printed digit (Cmα: 0.005; Cmq: 0.05), plus for Cmq the rounding
+# of the notes' A (±0.005 1/s) times 37.1/11.09 = 3.35 s, the ratio printed in the notes.
+TOL_CMA = 0.005
+TOL_CMQ = 0.05 + 0.005 * 37.1 / 11.09
+
+
+@pytest.fixture(scope="module")
+def printed_table2(paper_flow, paper_ref):
+    """Table 2 computed by our code from the printed B = 2πf and the notes' A.
+
+    Each test is the motion of Eq 12 with the printed B and A (written out here),
+    nearly noise-free, fitted by :func:`identify`, whose Eq 13/14 code turns the fitted
+    A and B into Cmq and Cmα; :func:`table2` lays them out.  Nothing of Eq 13 or 14
+    is written in the test, so the printed Cmα and Cmq are an independent check.
+    """
     rows = []
-    for label, f, cmq in (("#1", 29.60, -37.1), ("#2", 29.86, -37.1), ("#3", 29.53, -37.3)):
-        a = paper_flow.rho * paper_ref.area * paper_flow.velocity * D**2 * cmq / (4 * IY)
-        t = np.arange(8000) / 20000
-        y = 2.0 * np.exp(a * t) * np.sin(2 * np.pi * f * t + 0.3)
-        y = y + 0.02 * np.random.default_rng(len(rows)).standard_normal(t.size)
-        rows.append(
-            identify(
-                AttitudeRecord.from_arrays(t, y), paper_flow, paper_ref, n_bootstrap=0, label=label
-            )
-        )
-    df = table2(rows)
-    assert df.loc["#2", "cm_alpha"] == pytest.approx(-4.55, abs=0.005)
-    assert df.loc["#3", "cm_alpha"] == pytest.approx(-4.45, abs=0.005)
-    assert df.loc["#1", "cm_alpha"] == pytest.approx(-4.47, abs=0.005)  # paper: -4.52
-    assert df.loc["#2", "cm_q"] == pytest.approx(-37.1, abs=0.4)
-    assert df.loc["#3", "cm_q"] == pytest.approx(-37.3, abs=0.4)
+    t = np.arange(8000) / 20000
+    for k, (label, (f_hz, _, _)) in enumerate(PRINTED.items()):
+        y = 2.0 * np.exp(A_NOTES[label] * t) * np.sin(2 * np.pi * f_hz * t + 0.3)
+        y = y + 0.002 * np.random.default_rng(k).standard_normal(t.size)
+        rec = AttitudeRecord.from_arrays(t, y)
+        rows.append(identify(rec, paper_flow, paper_ref, n_bootstrap=0, label=label))
+    return table2(rows)
+
+
+@pytest.mark.parametrize(
+    "label",
+    [
+        pytest.param(
+            "#1",
+            marks=pytest.mark.xfail(
+                strict=True,
+                reason="known discrepancy of the paper: 29.60 Hz gives Cmα = -4.47, it prints "
+                "-4.52 (which needs 29.76 Hz); README 'The paper's Table 2', notes §1.3",
+            ),
+        ),
+        "#2",
+        "#3",
+    ],
+)
+def test_table2_cm_alpha_from_the_printed_frequency(printed_table2, label):
+    assert printed_table2.loc[label, "cm_alpha"] == pytest.approx(PRINTED[label][1], abs=TOL_CMA)
+
+
+@pytest.mark.parametrize("label", list(PRINTED))
+def test_table2_frequency_is_the_printed_one(printed_table2, label):
+    assert printed_table2.loc[label, "frequency_hz"] == pytest.approx(PRINTED[label][0], abs=0.005)
+
+
+def test_table2_test1_gives_what_the_notes_compute(printed_table2):
+    # the discrepancy, pinned: our value is the notes' -4.471 (CFD basis), not -4.52
+    assert printed_table2.loc["#1", "cm_alpha"] == pytest.approx(-4.471, abs=TOL_CMA)
+
+
+@pytest.mark.parametrize("label", ["#2", "#3"])
+def test_table2_cm_q_from_the_damping(printed_table2, label):
+    assert printed_table2.loc[label, "cm_q"] == pytest.approx(PRINTED[label][2], abs=TOL_CMQ)

@@ -20,6 +20,11 @@ CMA_TRUE, CMQ_TRUE = -4.55, -37.1  # test #2 of the paper's Table 2
 def test_recovers_paper_coefficients_at_paper_noise(signal, paper_flow, paper_ref, phi, sigma_deg):
     """Cmα within 0.2 %, Cmq within 2 % (the issue's tolerance), white and coloured noise.
 
+    A closure test: the motion is made from CMA_TRUE and CMQ_TRUE through Eqs 13/14
+    written out in conftest.paper_ab and recovered through the package's, so it checks
+    the fit and its noise handling, not the equations (test_coefficients.py and
+    test_multi.py check those against the paper's printed values).
+
     Paper-like: 2 deg amplitude, 20 kHz, 0.4 s; white noise of 0.1 deg RMS (dot
     markers, the upper end of the paper's Figs 18/22), or AR(1) noise with
     lag-one correlation 0.8 of 0.05 deg RMS (its power at 30 Hz is 9× white's).

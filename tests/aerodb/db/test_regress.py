@@ -1,4 +1,9 @@
-"""Regression against reference tables: the paper's Table 2 and the Basic Finner Table IX."""
+"""Regression against reference tables: the paper's Table 2 and the Basic Finner Table IX.
+
+The Table 2 inputs are what the identification would store: the printed B = 2πf and
+the notes' A through the package's Eq 13/14 code; the expected numbers are printed
+(table2.toml) or computed by the reference notes, never by the test.
+"""
 
 from __future__ import annotations
 
@@ -12,6 +17,7 @@ from aerodb.db.io import read_records
 from aerodb.db.io.toml_tables import read_toml
 from aerodb.db.regress import regress
 from aerodb.errors import ConfigError, RegressionFailure
+from aerodb.identify.coefficients import ModelReference, cm_alpha_from_b, cm_q_from_a
 from cfd_postproc.flow import FreeStream
 
 REPO = Path(__file__).resolve().parents[3]
@@ -19,7 +25,11 @@ TABLE2 = REPO / "cases/drev_isl_m2/reference/table2.toml"
 TABLE9 = REPO / "cases/basic_finner/reference/table9.toml"
 
 D, IY = 0.040, 9.3e-4  # the paper's calibre [m] and Iy [kg m²]
-S = math.pi * D**2 / 4
+REF = ModelReference(D, IY)
+# Table 2's printed frequencies [Hz], and the A [1/s] its printed Cmq stand for on the CFD
+# free stream according to reference-aero-data.md §1.3 (computed there by its own script)
+PRINTED_F = {"#1": 29.60, "#2": 29.86, "#3": 29.53}
+NOTES_A = {"#2": -11.09, "#3": -11.15}
 
 
 def _miro(record, test: str, coefficient: str, value: float):
@@ -34,27 +44,23 @@ def _miro(record, test: str, coefficient: str, value: float):
     )
 
 
-def _eq14_cm_alpha(f_hz: float, fs: FreeStream) -> float:
-    """Cmα from the frequency: B = 2πf = sqrt(-ρSV²d·Cmα/(2Iy)) (the paper's Eq. 14)."""
-    return -2 * IY * (2 * math.pi * f_hz) ** 2 / (fs.rho * S * fs.velocity**2 * D)
-
-
-def _eq13_cm_q(a_per_s: float, fs: FreeStream) -> float:
-    """Cmq from the damping: A = ρSVd²·Cmq/(4Iy) (the paper's Eq. 13)."""
-    return 4 * IY * a_per_s / (fs.rho * S * fs.velocity * D**2)
-
-
 def _table2_inputs(record, fs: FreeStream) -> list:
-    return [
-        _miro(record, "#1", "Cmα", _eq14_cm_alpha(29.60, fs)),
-        _miro(record, "#2", "Cmα", _eq14_cm_alpha(29.86, fs)),
-        _miro(record, "#3", "Cmα", _eq14_cm_alpha(29.53, fs)),
-        _miro(record, "#2", "Cmq+Cmα̇", _eq13_cm_q(-11.09, fs)),
-        _miro(record, "#3", "Cmq+Cmα̇", _eq13_cm_q(-11.15, fs)),
+    """What the identification stores: the printed B and A through its Eq 13/14 code."""
+    cm_alpha = [
+        _miro(record, k, "Cmα", cm_alpha_from_b(2 * math.pi * f, fs, REF))
+        for k, f in PRINTED_F.items()
     ]
+    cm_q = [_miro(record, k, "Cmq+Cmα̇", cm_q_from_a(a, fs, REF)) for k, a in NOTES_A.items()]
+    return cm_alpha + cm_q
 
 
-def test_table2_reproduced_on_the_cfd_free_stream_basis(db, record):
+def test_regress_passes_the_printed_b_and_a_through_eq13_14_on_the_cfd_basis(db, record):
+    """The regression of the printed Table 2 against the values our Eq 13/14 code gives.
+
+    The expected values are the paper's (table2.toml, as printed) and the notes' own
+    computation (reference-aero-data.md §1.3: -4.471, -4.550, -4.450 to the third
+    decimal), not this package's.
+    """
     fs = FreeStream.from_static(mach=2.0, p_pa=51122.0, t_k=166.7)
     ingest_records(db, read_records(TABLE2), message="paper Table 2")  # never compared with itself
     ingest_records(db, _table2_inputs(record, fs), message="MiRo identification")
@@ -64,11 +70,14 @@ def test_table2_reproduced_on_the_cfd_free_stream_basis(db, record):
     assert set(t["status"]) == {"pass", "skipped"}  # the free-flight rows are skipped
     assert t.loc[("Cmα", "#2"), "value"] == pytest.approx(-4.550, abs=5e-4)
     assert t.loc[("Cmα", "#3"), "value"] == pytest.approx(-4.450, abs=5e-4)
-    # test #1 does not close (-4.471 from 29.60 Hz against the printed -4.52): it passes
-    # only on its own loosened tolerance
+    # known discrepancy of the paper: test #1 does not close (-4.471 from 29.60 Hz against
+    # the printed -4.52).  table2.toml gives #1 its own tolerance 0.06 and says why; the
+    # delta is pinned here so the discrepancy stays visible
     assert t.loc[("Cmα", "#1"), "delta"] == pytest.approx(-4.471 + 4.52, abs=1e-3)
     assert t.loc[("Cmα", "#1"), "tolerance"] == 0.06
-    assert t.loc[("Cmq+Cmα̇", "#2"), "value"] == pytest.approx(-37.1, rel=2e-3)
+    # A printed to 0.01 1/s: ±0.005 × 37.1/11.09 = ±0.017 on Cmq
+    assert t.loc[("Cmq+Cmα̇", "#2"), "value"] == pytest.approx(-37.1, abs=0.02)
+    assert t.loc[("Cmq+Cmα̇", "#3"), "value"] == pytest.approx(-37.3, abs=0.02)
     rep.raise_if_failed()
 
 
@@ -79,8 +88,11 @@ def test_table2_fails_on_the_stated_tunnel_stagnation_basis(db, record):
     rep = regress(db, TABLE2)
     t = rep.table.set_index(["coefficient", "test_number"])
     assert t.loc[("Cmα", "#2"), "status"] == "FAIL" and t.loc[("Cmα", "#3"), "status"] == "FAIL"
-    assert t.loc[("Cmα", "#2"), "delta"] == pytest.approx(0.024 * 4.55, rel=0.1)
-    assert not rep.passed and rep.n_failed == 3  # #1 fails too (Δ 0.18 > 0.06)
+    # the notes' §1.3 values on this basis: -4.362, -4.439, -4.341 (to ±5e-4)
+    assert t.loc[("Cmα", "#2"), "delta"] == pytest.approx(-4.439 + 4.55, abs=1e-3)
+    assert t.loc[("Cmα", "#3"), "delta"] == pytest.approx(-4.341 + 4.45, abs=1e-3)
+    assert t.loc[("Cmα", "#1"), "delta"] == pytest.approx(-4.362 + 4.52, abs=1e-3)
+    assert not rep.passed and rep.n_failed == 3  # #1 fails too (Δ 0.16 > 0.06)
     with pytest.raises(
         RegressionFailure, match=r"3 of 7 comparisons .* failed.*Cmα DREV-ISL/cavity M 2 test #2"
     ):

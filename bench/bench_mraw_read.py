@@ -25,7 +25,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aerodb.stereo.recordings.base import open_recording  # noqa: E402
+from aerodb.stereo.recordings import open_recording
 from aerodb.stereo.recordings.mraw import write_mraw  # noqa: E402
 
 N_FRAMES, H, W, CHUNK, RUNS = 48, 1024, 1024, 32, 5

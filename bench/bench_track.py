@@ -37,7 +37,8 @@ sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
 from aerodb.stereo.attitude.layout import read_layout  # noqa: E402
 from aerodb.stereo.calibration.calibfile import load_calibration  # noqa: E402
-from aerodb.stereo.recordings.base import RecordingPair, open_recording  # noqa: E402
+from aerodb.stereo.recordings import open_recording
+from aerodb.stereo.recordings.base import RecordingPair
 from aerodb.stereo.synthetic.recipe import SyntheticRecipe, render_recipe  # noqa: E402
 from aerodb.stereo.tracking.pipeline import track  # noqa: E402
 

@@ -776,10 +776,12 @@ def track_cmd(
         --cam1 run/cam1.cihx --cam2 run/cam2.cihx --frames 0:4000 --out attitude.parquet
     """
     from aerodb.stereo.attitude.layout import read_layout
-    from aerodb.stereo.attitude.pose import PoseFit, TunnelFrame, attitude_table, table_rotations
+    from aerodb.stereo.attitude.pose import TunnelFrame
+    from aerodb.stereo.attitude.table import tare as tare_table
     from aerodb.stereo.attitude.table import write_attitude
     from aerodb.stereo.calibration.calibfile import load_calibration
-    from aerodb.stereo.recordings.base import RecordingPair, open_recording
+    from aerodb.stereo.recordings import open_recording
+    from aerodb.stereo.recordings.base import RecordingPair
     from aerodb.stereo.tracking.pipeline import marker_table, track
     from aerodb.stereo.tracking.track import TrackerConfig
 
@@ -837,28 +839,7 @@ def track_cmd(
             )
         table = res.table
         if rng_tare is not None:
-            ta = 0 if rng_tare[0] is None else rng_tare[0]
-            tb = n if rng_tare[1] is None else rng_tare[1]
-            sel = (table["frame"] >= ta) & (table["frame"] < tb)
-            if not sel.any():
-                raise ConfigError(f"--tare {tare}: no tracked frame in that range")
-            rot = table_rotations(table)
-            cen = table[["x_m", "y_m", "z_m"]].to_numpy()
-            fitw = PoseFit(
-                rot,
-                cen,
-                table["rms_m"].to_numpy(),
-                table["n_markers"].to_numpy(),
-                table["flags"].to_numpy(),
-                np.zeros((len(table), 0)),
-                np.zeros((len(table), 0), bool),
-            )
-            tun = TunnelFrame.from_reference_pose(fitw, np.nonzero(sel.to_numpy())[0])
-            attrs = dict(table.attrs)
-            table = attitude_table(
-                fitw, t_s=table["t_s"].to_numpy(), frame=table["frame"].to_numpy(), tunnel=tun
-            )
-            table.attrs.update(attrs)
+            table = tare_table(table, rng_tare)
         meta = {
             "calibration": str(Path(calib_path).resolve()),
             "layout_file": str(Path(layout_path).resolve()),

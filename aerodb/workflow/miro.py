@@ -104,7 +104,8 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
               say: Callable[[str], None]) -> MiroTestResult:
     from aerodb.stereo.attitude.layout import read_layout
     from aerodb.stereo.calibration.calibfile import load_calibration
-    from aerodb.stereo.recordings.base import RecordingPair, open_recording
+    from aerodb.stereo.recordings import open_recording
+    from aerodb.stereo.recordings.base import RecordingPair
     from aerodb.stereo.synthetic.recipe import SyntheticRecipe, render_recipe
     from aerodb.stereo.tracking.pipeline import track
 

@@ -6,7 +6,7 @@
 * :func:`plot_angular_polar`: α vs β [deg], equal scales (Fig 20);
 * :func:`attitude_figures`: all of them written to a folder.
 
-They take an attitude table (:func:`aerodb.stereo.attitude.pose.attitude_table`) and
+They take an attitude table (:func:`aerodb.stereo.attitude.table.attitude_table`) and
 return a :class:`matplotlib.figure.Figure` built without pyplot (no global
 state, the Agg canvas for PNG, the SVG backend for SVG), with axes labelled in
 units.  Frames without a pose are NaN and show as gaps.  :func:`save_figure`
@@ -28,7 +28,8 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
-from aerodb.stereo.attitude.pose import angular_polar, check_attitude_table
+from aerodb.stereo.attitude.pose import angular_polar
+from aerodb.stereo.attitude.table import check_attitude_table
 
 __all__ = [
     "FIGURE_FORMATS",

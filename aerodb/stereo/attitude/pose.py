@@ -74,8 +74,8 @@ bit   name                    meaning
 
 The attitude table
 ------------------
-:func:`attitude_table` gives one row per frame with the columns of
-:data:`ATTITUDE_COLUMNS`: ``frame`` (int), ``t_s`` [s], ``roll_deg``,
+:func:`aerodb.stereo.attitude.table.attitude_table` gives one row per frame with the
+columns of :data:`~aerodb.stereo.attitude.table.ATTITUDE_COLUMNS`: ``frame`` (int), ``t_s`` [s], ``roll_deg``,
 ``pitch_deg``, ``yaw_deg`` [deg], ``x_m``, ``y_m``, ``z_m`` (centre of rotation
 in tunnel axes [m]), ``alpha_deg``, ``beta_deg`` [deg], ``r11 … r33`` (``R``
 row by row, body→tunnel), ``rms_m`` (RMS marker residual [m]),
@@ -91,28 +91,21 @@ from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
-import pandas as pd
 from numpy.typing import ArrayLike, NDArray
 
-from aerodb.errors import InputFileError, PoseError
+from aerodb.errors import PoseError
 from aerodb.stereo.attitude.layout import MarkerLayout
-from aerodb.stereo.geometry.rotations import EULER_SEQUENCE, matrix_to_euler
+from aerodb.stereo.geometry.rotations import mean_rotation
 
 __all__ = [
-    "ATTITUDE_COLUMNS",
-    "CONVENTIONS",
     "AngularPolar",
     "PoseFit",
     "PoseFlag",
     "TunnelFrame",
     "aerodynamic_angles",
     "angular_polar",
-    "attitude_table",
-    "check_attitude_table",
     "fit_pose",
     "kabsch",
-    "mean_rotation",
-    "table_rotations",
     "total_angle",
 ]
 
@@ -129,40 +122,6 @@ class PoseFlag(enum.IntFlag):
 
 INVALID = PoseFlag.TOO_FEW_MARKERS | PoseFlag.DEGENERATE
 """Flags of frames that have no pose."""
-
-_MATRIX_COLUMNS = tuple(f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
-
-ATTITUDE_COLUMNS: tuple[str, ...] = (
-    "frame",
-    "t_s",
-    "roll_deg",
-    "pitch_deg",
-    "yaw_deg",
-    "x_m",
-    "y_m",
-    "z_m",
-    "alpha_deg",
-    "beta_deg",
-    *_MATRIX_COLUMNS,
-    "rms_m",
-    "n_markers",
-    "flags",
-)
-"""Columns of the attitude table, in order."""
-
-_INT_COLUMNS = ("frame", "n_markers", "flags")
-
-CONVENTIONS = {
-    "body_axes": "x_b nose, y_b starboard, z_b down; origin at the centre of rotation",
-    "tunnel_axes": "x_t upstream (free stream along -x_t), z_t down, y_t = z_t x x_t",
-    "rotation": "R maps body to tunnel coordinates: x_t = R x_b + c",
-    "euler": f"intrinsic {EULER_SEQUENCE} (yaw, pitch, roll), R = Rz(yaw) Ry(pitch) Rx(roll)",
-    "signs": "pitch > 0 nose up, yaw > 0 nose starboard, roll > 0 starboard down",
-    "alpha": "atan2(w, u) in non-rolling body axes (= pitch), > 0 nose up",
-    "beta": "asin(v / V) in non-rolling body axes (= -yaw), > 0 nose to port",
-    "units": "m, s, deg",
-}
-"""The conventions of the attitude table, stored with it (Parquet metadata)."""
 
 _CHI3_MEDIAN = 1.5381722544550522
 """Median of the norm of a 3-D standard normal vector: sqrt(chi2(3).ppf(0.5))."""
@@ -286,10 +245,14 @@ class PoseFit:
 
     def in_frame(self, tunnel: TunnelFrame) -> PoseFit:
         """Express the poses in ``tunnel`` axes (rotation and centre transformed)."""
-        rot = np.einsum("ij,fjk->fik", tunnel.rotation, self.rotation)
-        centre = (self.centre_m - tunnel.origin_m) @ tunnel.rotation.T
         return PoseFit(
-            rot, centre, self.rms_m, self.n_markers, self.flags, self.residuals_m, self.used
+            tunnel.apply_rotation(self.rotation),
+            tunnel.apply(self.centre_m),
+            self.rms_m,
+            self.n_markers,
+            self.flags,
+            self.residuals_m,
+            self.used,
         )
 
 
@@ -420,17 +383,6 @@ def fit_pose(
 
 
 # ----------------------------------------------------------- tunnel frame
-def mean_rotation(rotations: ArrayLike) -> NDArray:
-    """Chordal L2 mean of rotation matrices (NaN ones ignored): SVD projection of their sum."""
-    rot = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
-    ok = np.isfinite(rot).all(axis=(1, 2))
-    if not ok.any():
-        raise PoseError("no finite rotation to average")
-    u, _, vt = np.linalg.svd(rot[ok].sum(axis=0))
-    d = np.sign(np.linalg.det(u @ vt)) or 1.0
-    return u @ np.diag([1.0, 1.0, d]) @ vt
-
-
 @dataclass(frozen=True)
 class TunnelFrame:
     """The tunnel axes (see the module docstring) relative to the world (calibration) axes.
@@ -498,28 +450,39 @@ class TunnelFrame:
 
     @classmethod
     def from_reference_pose(
-        cls, fit: PoseFit, frames: slice | Sequence[int] | NDArray = slice(None)
+        cls,
+        rotation: ArrayLike,
+        centre_m: ArrayLike,
+        frames: slice | Sequence[int] | NDArray = slice(None),
     ) -> TunnelFrame:
         """Tunnel axes as the body axes at rest ("tare").
 
         The model locked at zero attitude (before the blow-down) defines the
         tunnel axes: their orientation is the mean body attitude over
-        ``frames`` and their origin the mean centre.
+        ``frames`` (:func:`~aerodb.stereo.geometry.rotations.mean_rotation`)
+        and their origin the mean centre.
 
         Parameters
         ----------
-        fit : PoseFit
-            Poses in world axes.
+        rotation : (F, 3, 3) array_like
+            Body → world rotations, NaN for frames without a pose.
+        centre_m : (F, 3) array_like
+            Centres of rotation in world axes [m].
         frames : slice or sequence of int
             The frames with the model at rest at zero attitude.
         """
-        rot = fit.rotation[frames]
+        rot = np.asarray(rotation, dtype=float)[frames]
+        cen = np.asarray(centre_m, dtype=float)[frames]
         ok = np.isfinite(rot).all(axis=(-2, -1))
         if not np.any(ok):
             raise PoseError("no valid pose in the reference frames")
         mean = mean_rotation(rot[ok])
-        origin = np.asarray(fit.centre_m[frames])[ok].mean(axis=0)
+        origin = cen[ok].mean(axis=0)
         return cls(mean.T, origin)
+
+    def apply_rotation(self, rotation: ArrayLike) -> NDArray:
+        """Body → world rotations (…, 3, 3) as body → tunnel rotations."""
+        return np.einsum("ij,...jk->...ik", self.rotation, np.asarray(rotation, float))
 
     def apply(self, points_world: ArrayLike) -> NDArray:
         """Points (…, 3) from world to tunnel axes."""
@@ -552,118 +515,6 @@ def aerodynamic_angles(rotation: ArrayLike) -> tuple[NDArray, NDArray, NDArray]:
 def total_angle(alpha: ArrayLike, beta: ArrayLike) -> NDArray:
     """Total angle ``α_t = arccos(cos α cos β)`` [rad] from α and β [rad]."""
     return np.arccos(np.clip(np.cos(alpha) * np.cos(beta), -1.0, 1.0))
-
-
-def attitude_table(
-    fit: PoseFit,
-    *,
-    t_s: ArrayLike | None = None,
-    fps: float | None = None,
-    frame: ArrayLike | None = None,
-    tunnel: TunnelFrame | None = None,
-) -> pd.DataFrame:
-    """Build the attitude table (columns :data:`ATTITUDE_COLUMNS`) of per-frame poses.
-
-    Parameters
-    ----------
-    fit : PoseFit
-        Poses in world axes (or tunnel axes if ``tunnel`` is None).
-    t_s : (F,) array_like, optional
-        Time of each frame [s] (e.g. ``RecordingPair.times_s()``).
-    fps : float, optional
-        Frame rate [1/s], giving ``t_s = frame / fps`` when ``t_s`` is not given.
-    frame : (F,) array_like of int, optional
-        Frame indices (default ``0 … F − 1``).
-    tunnel : TunnelFrame, optional
-        World → tunnel axes (default: the poses are already in tunnel axes).
-
-    Returns
-    -------
-    pandas.DataFrame
-        One row per frame; ``attrs["conventions"]`` holds :data:`CONVENTIONS`.
-    """
-    f = fit if tunnel is None else fit.in_frame(tunnel)
-    n = len(f)
-    frames = np.arange(n, dtype=np.int64) if frame is None else np.asarray(frame, np.int64)
-    if frames.shape != (n,):
-        raise PoseError(f"frame must have {n} entries, got shape {frames.shape}")
-    if t_s is not None:
-        times = np.asarray(t_s, dtype=float)
-        if times.shape != (n,):
-            raise PoseError(f"t_s must have {n} entries, got shape {times.shape}")
-    elif fps is not None:
-        if not fps > 0:
-            raise PoseError(f"fps must be positive, got {fps!r}")
-        times = frames / float(fps)
-    else:
-        raise PoseError("give t_s (frame times [s]) or fps to build the attitude table")
-    ok = np.isfinite(f.rotation).all(axis=(1, 2))
-    yaw = np.full(n, np.nan)
-    pitch = np.full(n, np.nan)
-    roll = np.full(n, np.nan)
-    if ok.any():
-        yaw[ok], pitch[ok], roll[ok] = matrix_to_euler(f.rotation[ok])
-    alpha, beta, _ = aerodynamic_angles(f.rotation)
-    data: dict[str, NDArray] = {
-        "frame": frames,
-        "t_s": times,
-        "roll_deg": np.degrees(roll),
-        "pitch_deg": np.degrees(pitch),
-        "yaw_deg": np.degrees(yaw),
-        "x_m": f.centre_m[:, 0],
-        "y_m": f.centre_m[:, 1],
-        "z_m": f.centre_m[:, 2],
-        "alpha_deg": np.degrees(alpha),
-        "beta_deg": np.degrees(beta),
-    }
-    flat = f.rotation.reshape(n, 9)
-    for k, name in enumerate(_MATRIX_COLUMNS):
-        data[name] = flat[:, k]
-    data["rms_m"] = f.rms_m
-    data["n_markers"] = np.asarray(f.n_markers, dtype=np.int64)
-    data["flags"] = np.asarray(f.flags, dtype=np.int64)
-    table = pd.DataFrame(data, columns=list(ATTITUDE_COLUMNS))
-    table.attrs["conventions"] = dict(CONVENTIONS)
-    return table
-
-
-def check_attitude_table(table: pd.DataFrame, source: str | None = None) -> pd.DataFrame:
-    """Check that ``table`` has the attitude columns with numeric types.
-
-    Returns the table with the attitude columns first (in order), extra
-    columns after them, and integer columns as int64.
-
-    Raises
-    ------
-    InputFileError
-        A missing or non-numeric column (named), or a non-integer
-        ``frame``/``n_markers``/``flags``.
-    """
-    missing = [c for c in ATTITUDE_COLUMNS if c not in table.columns]
-    if missing:
-        raise InputFileError(
-            source,
-            f"not an attitude table: missing column(s) {', '.join(missing)}",
-            hint=f"expected the columns {', '.join(ATTITUDE_COLUMNS)}",
-        )
-    out = table.copy()
-    for c in ATTITUDE_COLUMNS:
-        if not pd.api.types.is_numeric_dtype(out[c]) or pd.api.types.is_bool_dtype(out[c]):
-            raise InputFileError(source, f"column {c!r} is not numeric ({out[c].dtype})")
-    for c in _INT_COLUMNS:
-        col = out[c]
-        if not pd.api.types.is_integer_dtype(col):
-            vals = col.to_numpy(dtype=float)
-            if not np.all(np.isfinite(vals)) or np.any(vals != np.round(vals)):
-                raise InputFileError(source, f"column {c!r} must hold integers")
-        out[c] = col.astype(np.int64)
-    extra = [c for c in out.columns if c not in ATTITUDE_COLUMNS]
-    return out[list(ATTITUDE_COLUMNS) + extra]
-
-
-def table_rotations(table: pd.DataFrame) -> NDArray:
-    """(F, 3, 3) body→tunnel rotations from the ``r11 … r33`` columns of an attitude table."""
-    return table[list(_MATRIX_COLUMNS)].to_numpy(dtype=float).reshape(-1, 3, 3)
 
 
 # ---------------------------------------------------------- angular polar

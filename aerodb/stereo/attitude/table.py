@@ -1,11 +1,15 @@
-"""Attitude tables on disk: Parquet (with the conventions as metadata) and CSV.
+"""The attitude table: built from poses, tared, checked, and kept on disk (Parquet, CSV).
 
-The table is the one of :func:`aerodb.stereo.attitude.pose.attitude_table` (columns
-:data:`~aerodb.stereo.attitude.pose.ATTITUDE_COLUMNS`).  The format follows the
+The table has the columns :data:`ATTITUDE_COLUMNS`, one row per frame pair,
+in tunnel axes (:data:`CONVENTIONS`); :func:`attitude_table` builds it from
+arrays of rotations and centres, :func:`tare` re-expresses it in the axes of
+the model at rest, :func:`read_attitude` / :func:`write_attitude` keep it on
+disk.  It is the one hand-over from the stereo pipeline to the identification
+(:func:`aerodb.identify.attitude_record` reads it into an ``AttitudeRecord``).  The format follows the
 suffix: ``.parquet``/``.pq`` or ``.csv``.
 
 * Parquet (through pyarrow) keeps the dtypes exactly and stores
-  ``DataFrame.attrs`` (the conventions of :data:`~aerodb.stereo.attitude.pose.CONVENTIONS`
+  ``DataFrame.attrs`` (the conventions of :data:`CONVENTIONS`
   and anything the caller adds: source recordings, layout, calibration) as
   JSON under the schema-metadata key ``aerodb.attitude``.
 * CSV is for interchange (spreadsheets, other tools): a header line and one
@@ -24,19 +28,273 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pandas as pd
 import pyarrow as pa
 import pyarrow.parquet as pq
+from numpy.typing import ArrayLike, NDArray
 
-from aerodb.errors import InputFileError
-from aerodb.stereo.attitude.pose import check_attitude_table
+from aerodb.errors import InputFileError, PoseError
+from aerodb.stereo.attitude.pose import PoseFit, TunnelFrame, aerodynamic_angles
+from aerodb.stereo.geometry.rotations import EULER_SEQUENCE, matrix_to_euler
 
-__all__ = ["METADATA_KEY", "read_attitude", "write_attitude"]
+__all__ = [
+    "ATTITUDE_COLUMNS",
+    "CONVENTIONS",
+    "METADATA_KEY",
+    "attitude_table",
+    "check_attitude_table",
+    "pose_fit_table",
+    "read_attitude",
+    "table_rotations",
+    "tare",
+    "write_attitude",
+]
 
 METADATA_KEY = b"aerodb.attitude"
 """Parquet schema-metadata key of the table's attrs (JSON)."""
 
 _PARQUET = (".parquet", ".pq")
+
+_MATRIX_COLUMNS = tuple(f"r{i}{j}" for i in (1, 2, 3) for j in (1, 2, 3))
+
+ATTITUDE_COLUMNS: tuple[str, ...] = (
+    "frame",
+    "t_s",
+    "roll_deg",
+    "pitch_deg",
+    "yaw_deg",
+    "x_m",
+    "y_m",
+    "z_m",
+    "alpha_deg",
+    "beta_deg",
+    *_MATRIX_COLUMNS,
+    "rms_m",
+    "n_markers",
+    "flags",
+)
+"""Columns of the attitude table, in order."""
+
+_INT_COLUMNS = ("frame", "n_markers", "flags")
+
+CONVENTIONS = {
+    "body_axes": "x_b nose, y_b starboard, z_b down; origin at the centre of rotation",
+    "tunnel_axes": "x_t upstream (free stream along -x_t), z_t down, y_t = z_t x x_t",
+    "rotation": "R maps body to tunnel coordinates: x_t = R x_b + c",
+    "euler": f"intrinsic {EULER_SEQUENCE} (yaw, pitch, roll), R = Rz(yaw) Ry(pitch) Rx(roll)",
+    "signs": "pitch > 0 nose up, yaw > 0 nose starboard, roll > 0 starboard down",
+    "alpha": "atan2(w, u) in non-rolling body axes (= pitch), > 0 nose up",
+    "beta": "asin(v / V) in non-rolling body axes (= -yaw), > 0 nose to port",
+    "units": "m, s, deg",
+}
+"""The conventions of the attitude table, stored with it (Parquet metadata)."""
+
+
+def attitude_table(
+    rotation: ArrayLike,
+    centre_m: ArrayLike,
+    *,
+    rms_m: ArrayLike | None = None,
+    n_markers: ArrayLike | None = None,
+    flags: ArrayLike | None = None,
+    t_s: ArrayLike | None = None,
+    fps: float | None = None,
+    frame: ArrayLike | None = None,
+    tunnel: TunnelFrame | None = None,
+) -> pd.DataFrame:
+    """Build the attitude table (columns :data:`ATTITUDE_COLUMNS`) from per-frame poses.
+
+    Parameters
+    ----------
+    rotation : (F, 3, 3) array_like
+        Body → world rotations (body → tunnel if ``tunnel`` is None); NaN for
+        frames without a pose.
+    centre_m : (F, 3) array_like
+        Centre of rotation (body origin) in the same axes [m].
+    rms_m, n_markers, flags : (F,) array_like, optional
+        The pose fit's RMS residual [m], markers used and
+        :class:`~aerodb.stereo.attitude.pose.PoseFlag` bits (defaults: NaN,
+        0 and 0, e.g. for a motion known exactly).
+    t_s : (F,) array_like, optional
+        Time of each frame [s] (e.g. ``RecordingPair.times_s()``).
+    fps : float, optional
+        Frame rate [1/s], giving ``t_s = frame / fps`` when ``t_s`` is not given.
+    frame : (F,) array_like of int, optional
+        Frame indices (default ``0 … F − 1``).
+    tunnel : TunnelFrame, optional
+        World → tunnel axes (default: the poses are already in tunnel axes).
+
+    Returns
+    -------
+    pandas.DataFrame
+        One row per frame; ``attrs["conventions"]`` holds :data:`CONVENTIONS`.
+    """
+    rot = np.asarray(rotation, dtype=float)
+    cen = np.asarray(centre_m, dtype=float)
+    if rot.ndim != 3 or rot.shape[1:] != (3, 3) or cen.shape != (rot.shape[0], 3):
+        raise PoseError(
+            f"attitude_table needs (F, 3, 3) rotations and (F, 3) centres, got "
+            f"{rot.shape} and {cen.shape}"
+        )
+    n = rot.shape[0]
+    if tunnel is not None:
+        rot, cen = tunnel.apply_rotation(rot), tunnel.apply(cen)
+
+    def per_frame(values: ArrayLike | None, fill: float, name: str) -> NDArray:
+        if values is None:
+            return np.full(n, fill)
+        v = np.asarray(values)
+        if v.shape != (n,):
+            raise PoseError(f"{name} must have {n} entries, got shape {v.shape}")
+        return v
+
+    rms = per_frame(rms_m, np.nan, "rms_m")
+    used = per_frame(n_markers, 0, "n_markers")
+    bits = per_frame(flags, 0, "flags")
+    frames = np.arange(n, dtype=np.int64) if frame is None else np.asarray(frame, np.int64)
+    if frames.shape != (n,):
+        raise PoseError(f"frame must have {n} entries, got shape {frames.shape}")
+    if t_s is not None:
+        times = np.asarray(t_s, dtype=float)
+        if times.shape != (n,):
+            raise PoseError(f"t_s must have {n} entries, got shape {times.shape}")
+    elif fps is not None:
+        if not fps > 0:
+            raise PoseError(f"fps must be positive, got {fps!r}")
+        times = frames / float(fps)
+    else:
+        raise PoseError("give t_s (frame times [s]) or fps to build the attitude table")
+    ok = np.isfinite(rot).all(axis=(1, 2))
+    yaw = np.full(n, np.nan)
+    pitch = np.full(n, np.nan)
+    roll = np.full(n, np.nan)
+    if ok.any():
+        yaw[ok], pitch[ok], roll[ok] = matrix_to_euler(rot[ok])
+    alpha, beta, _ = aerodynamic_angles(rot)
+    data: dict[str, NDArray] = {
+        "frame": frames,
+        "t_s": times,
+        "roll_deg": np.degrees(roll),
+        "pitch_deg": np.degrees(pitch),
+        "yaw_deg": np.degrees(yaw),
+        "x_m": cen[:, 0],
+        "y_m": cen[:, 1],
+        "z_m": cen[:, 2],
+        "alpha_deg": np.degrees(alpha),
+        "beta_deg": np.degrees(beta),
+    }
+    flat = rot.reshape(n, 9)
+    for k, name in enumerate(_MATRIX_COLUMNS):
+        data[name] = flat[:, k]
+    data["rms_m"] = np.asarray(rms, dtype=float)
+    data["n_markers"] = np.asarray(used, dtype=np.int64)
+    data["flags"] = np.asarray(bits, dtype=np.int64)
+    table = pd.DataFrame(data, columns=list(ATTITUDE_COLUMNS))
+    table.attrs["conventions"] = dict(CONVENTIONS)
+    return table
+
+
+def check_attitude_table(table: pd.DataFrame, source: str | None = None) -> pd.DataFrame:
+    """Check that ``table`` has the attitude columns with numeric types.
+
+    Returns the table with the attitude columns first (in order), extra
+    columns after them, and integer columns as int64.
+
+    Raises
+    ------
+    InputFileError
+        A missing or non-numeric column (named), or a non-integer
+        ``frame``/``n_markers``/``flags``.
+    """
+    missing = [c for c in ATTITUDE_COLUMNS if c not in table.columns]
+    if missing:
+        raise InputFileError(
+            source,
+            f"not an attitude table: missing column(s) {', '.join(missing)}",
+            hint=f"expected the columns {', '.join(ATTITUDE_COLUMNS)}",
+        )
+    out = table.copy()
+    for c in ATTITUDE_COLUMNS:
+        if not pd.api.types.is_numeric_dtype(out[c]) or pd.api.types.is_bool_dtype(out[c]):
+            raise InputFileError(source, f"column {c!r} is not numeric ({out[c].dtype})")
+    for c in _INT_COLUMNS:
+        col = out[c]
+        if not pd.api.types.is_integer_dtype(col):
+            vals = col.to_numpy(dtype=float)
+            if not np.all(np.isfinite(vals)) or np.any(vals != np.round(vals)):
+                raise InputFileError(source, f"column {c!r} must hold integers")
+        out[c] = col.astype(np.int64)
+    extra = [c for c in out.columns if c not in ATTITUDE_COLUMNS]
+    return out[list(ATTITUDE_COLUMNS) + extra]
+
+
+def table_rotations(table: pd.DataFrame) -> NDArray:
+    """(F, 3, 3) body→tunnel rotations from the ``r11 … r33`` columns of an attitude table."""
+    return table[list(_MATRIX_COLUMNS)].to_numpy(dtype=float).reshape(-1, 3, 3)
+
+
+def pose_fit_table(fit: PoseFit, **kwargs: Any) -> pd.DataFrame:
+    """:func:`attitude_table` of a rigid-body fit (:func:`~aerodb.stereo.attitude.pose.fit_pose`).
+
+    ``kwargs`` are those of :func:`attitude_table` (``t_s`` or ``fps``,
+    ``frame``, ``tunnel``).
+    """
+    return attitude_table(
+        fit.rotation,
+        fit.centre_m,
+        rms_m=fit.rms_m,
+        n_markers=fit.n_markers,
+        flags=fit.flags,
+        **kwargs,
+    )
+
+
+def tare(table: pd.DataFrame, frames: tuple[int | None, int | None]) -> pd.DataFrame:
+    """The attitude table in tare axes: the body axes at rest define the tunnel axes.
+
+    The model locked at zero attitude over the pair frames ``[a, b)`` (before
+    the blow-down) defines the tunnel axes
+    (:meth:`~aerodb.stereo.attitude.pose.TunnelFrame.from_reference_pose`);
+    every pose of ``table`` is re-expressed in them.  ``None`` bounds mean the
+    start or the end of the table.
+
+    Returns
+    -------
+    pandas.DataFrame
+        A new attitude table (``attrs`` kept, ``attrs["tare_frames"]`` added).
+
+    Raises
+    ------
+    PoseError
+        No tracked frame with a pose in ``[a, b)``.
+    """
+    a, b = frames
+    f = table["frame"].to_numpy()
+    sel = np.ones(len(table), bool)
+    if a is not None:
+        sel &= f >= a
+    if b is not None:
+        sel &= f < b
+    if not sel.any():
+        raise PoseError(f"tare frames {a}:{b}: no tracked frame in that range")
+    rot = table_rotations(table)
+    cen = table[["x_m", "y_m", "z_m"]].to_numpy(dtype=float)
+    tunnel = TunnelFrame.from_reference_pose(rot, cen, np.nonzero(sel)[0])
+    out = attitude_table(
+        rot,
+        cen,
+        rms_m=table["rms_m"].to_numpy(),
+        n_markers=table["n_markers"].to_numpy(),
+        flags=table["flags"].to_numpy(),
+        t_s=table["t_s"].to_numpy(),
+        frame=f,
+        tunnel=tunnel,
+    )
+    out.attrs.update({k: v for k, v in table.attrs.items() if k != "conventions"})
+    out.attrs["tare_frames"] = [a, b]
+    return out
+
 
 # pandas 3 parses CSV floats exactly by default (and deprecates the option); 2.x needs it
 _CSV_EXACT: dict[str, str] = (
@@ -68,7 +326,7 @@ def write_attitude(
     Parameters
     ----------
     table : pandas.DataFrame
-        An attitude table (checked with :func:`~aerodb.stereo.attitude.pose.check_attitude_table`).
+        An attitude table (checked with :func:`check_attitude_table`).
     path : path-like
         ``.parquet``/``.pq`` or ``.csv``.
     metadata : mapping, optional

@@ -54,7 +54,12 @@ from aerodb.stereo.geometry.camera import (
     distortion_mask,
 )
 from aerodb.stereo.geometry.features import harris_corners, homography
-from aerodb.stereo.geometry.rotations import matrix_to_euler, matrix_to_rotvec, rotvec_to_matrix
+from aerodb.stereo.geometry.rotations import (
+    matrix_to_euler,
+    matrix_to_rotvec,
+    mean_rotation,
+    rotvec_to_matrix,
+)
 
 __all__ = [
     "CameraCalibration",
@@ -748,14 +753,6 @@ def check_image_sizes(sizes: Sequence[tuple[int, int]], what: str) -> tuple[int,
 
 
 # ------------------------------------------------------------------ stereo
-def _mean_rotation(Rs: Sequence[NDArray]) -> NDArray:
-    U, _, Vt = np.linalg.svd(np.sum(Rs, axis=0))
-    R = U @ Vt
-    if np.linalg.det(R) < 0:
-        R = U @ np.diag([1, 1, -1]) @ Vt
-    return R
-
-
 def calibrate_stereo(
     cal1: CameraCalibration,
     cal2: CameraCalibration,
@@ -796,7 +793,7 @@ def calibrate_stereo(
         raise DegenerateGeometryError(
             "the two cameras' object points differ: they must be the same board"
         )
-    Rrel = _mean_rotation(
+    Rrel = mean_rotation(
         [R2 @ R1.T for (R1, _), (R2, _) in zip(cal1.view_poses, cal2.view_poses, strict=True)]
     )
     Trel = np.median(

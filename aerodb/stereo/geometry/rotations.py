@@ -29,11 +29,14 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy.spatial.transform import Rotation
 
+from aerodb.errors import PoseError
+
 __all__ = [
     "EULER_SEQUENCE",
     "euler_to_matrix",
     "matrix_to_euler",
     "matrix_to_rotvec",
+    "mean_rotation",
     "rotvec_to_matrix",
 ]
 
@@ -94,3 +97,20 @@ def matrix_to_rotvec(matrix: ArrayLike) -> NDArray:
     """Rotation vectors (axis × angle [rad]) of rotation matrices, shape (..., 3)."""
     m = np.asarray(matrix, dtype=float)
     return Rotation.from_matrix(m.reshape(-1, 3, 3)).as_rotvec().reshape(*m.shape[:-2], 3)
+
+
+def mean_rotation(rotations: ArrayLike) -> NDArray:
+    """Chordal L2 mean of rotation matrices (NaN ones ignored): SVD projection of their sum.
+
+    The rotation closest, in the Frobenius norm, to the arithmetic mean of
+    the matrices (Hartley et al., *Rotation averaging*, IJCV 2013, §5.1).
+    Used for the tare (mean body attitude at rest) and the stereo
+    calibration (mean relative rotation over the views).
+    """
+    rot = np.asarray(rotations, dtype=float).reshape(-1, 3, 3)
+    ok = np.isfinite(rot).all(axis=(1, 2))
+    if not ok.any():
+        raise PoseError("no finite rotation to average")
+    u, _, vt = np.linalg.svd(rot[ok].sum(axis=0))
+    d = np.sign(np.linalg.det(u @ vt)) or 1.0
+    return u @ np.diag([1.0, 1.0, d]) @ vt

@@ -17,8 +17,9 @@ folder, glob pattern                   TIFF or PNG image sequence (natural sort)
                                        :class:`~aerodb.stereo.recordings.imageseq.MultiPageTiff`
 =====================================  ==============================================
 
-:func:`open_recording` picks the class from the path.  :class:`RecordingPair`
-pairs two cameras frame by frame.
+:func:`aerodb.stereo.recordings.open_recording` picks the class from the path
+(the registry of :mod:`aerodb.stereo.recordings.registry`; this module imports
+no format).  :class:`RecordingPair` pairs two cameras frame by frame.
 
 Conventions
 -----------
@@ -59,7 +60,6 @@ __all__ = [
     "Recording",
     "RecordingInfo",
     "RecordingPair",
-    "open_recording",
 ]
 
 
@@ -551,49 +551,3 @@ class RecordingPair:
         """Close both recordings."""
         self.cam1.close()
         self.cam2.close()
-
-
-_GLOB_CHARS = frozenset("*?[")
-
-
-def open_recording(source: str | Path, **options: Any) -> Recording:
-    """Open a recording, choosing the format from the path.
-
-    Parameters
-    ----------
-    source : str or Path
-        ``.cih``/``.cihx``/``.mraw`` (Photron MRAW), ``.tif``/``.tiff`` (multi-page
-        TIFF), a folder of TIFF or PNG frames, or a glob pattern such as
-        ``"run12/cam1_*.tif"``.
-    **options
-        Passed to the format's class (e.g. ``fps=`` for image sequences,
-        ``allow_truncated=`` for MRAW).
-
-    Returns
-    -------
-    Recording
-
-    Raises
-    ------
-    RecordingError
-        Unknown extension (the message lists those supported) or a missing file.
-    """
-    from aerodb.stereo.recordings.imageseq import ImageSequence, MultiPageTiff
-    from aerodb.stereo.recordings.mraw import MrawRecording
-
-    text = str(source)
-    path = Path(source)
-    if _GLOB_CHARS & set(path.name) or path.is_dir():
-        return ImageSequence(text, **options)
-    ext = path.suffix.lower()
-    if ext in (".cih", ".cihx", ".mraw"):
-        return MrawRecording(path, **options)
-    if ext in (".tif", ".tiff"):
-        return MultiPageTiff(path, **options)
-    if ext == ".png":
-        return ImageSequence([path], **options)
-    raise RecordingError(
-        f"{source}: unknown recording format {ext or '(no extension)'!r}; supported: "
-        ".cih/.cihx/.mraw (Photron), .tif/.tiff (multi-page TIFF), a folder or glob "
-        "pattern of .tif/.tiff/.png frames"
-    )

@@ -30,10 +30,11 @@ from typing import Any, Literal
 import numpy as np
 import tifffile
 from numpy.typing import ArrayLike, NDArray
-from PIL import Image, UnidentifiedImageError
+from PIL import Image
 
 from aerodb.errors import RecordingError, RecordingHeaderError
 from aerodb.stereo.recordings.base import Recording, RecordingInfo
+from aerodb.stereo.recordings.images import decode_image, needs_codec, pillow_pages
 
 __all__ = [
     "IMAGE_EXTENSIONS",
@@ -70,55 +71,9 @@ def _as_native(a: NDArray, path: Path) -> NDArray:
     return a
 
 
-def _needs_codec(exc: Exception) -> bool:
-    """Tell whether tifffile failed for want of the optional imagecodecs package."""
-    return isinstance(exc, ValueError) and "imagecodecs" in str(exc)
-
-
-def _pillow_pages(path: Path, start: int, stop: int) -> NDArray:
-    """Pages ``[start, stop)`` of an image file decoded by Pillow (LZW TIFF, PNG)."""
-    frames = []
-    with Image.open(path) as im:
-        for i in range(start, stop):
-            im.seek(i)
-            im.load()
-            arr = np.asarray(im)
-            if im.mode == "I":  # some 16-bit readers give int32
-                if arr.size and (arr.min() < 0 or arr.max() > 65535):
-                    raise RecordingHeaderError(path, "32-bit pixel values do not fit uint16")
-                arr = arr.astype(np.uint16)
-            frames.append(arr)
-    return np.stack(frames)
-
-
 def _read_image(path: Path) -> tuple[NDArray, int]:
-    """One grey-level frame and its stored bits per pixel."""
-    ext = path.suffix.lower()
-    try:
-        data = None
-        if ext in (".tif", ".tiff"):
-            with tifffile.TiffFile(path) as tif:
-                bits = int(tif.pages.first.bitspersample)
-                try:
-                    data = tif.asarray()
-                except ValueError as exc:
-                    # LZW (OpenCV's, ImageJ's default) without imagecodecs: Pillow decodes it
-                    if not _needs_codec(exc) or len(tif.pages) != 1:
-                        raise
-        if data is None:
-            data = _pillow_pages(path, 0, 1)[0]
-            if ext not in (".tif", ".tiff"):
-                bits = 8 * data.dtype.itemsize
-    except RecordingHeaderError:
-        raise
-    except (OSError, ValueError, UnidentifiedImageError, tifffile.TiffFileError) as exc:
-        raise RecordingHeaderError(path, f"cannot read the image: {exc}") from exc
-    if data.ndim != 2:
-        raise RecordingHeaderError(
-            path,
-            f"expected one grey-level frame, got an array of shape {data.shape} "
-            "(a colour image or several pages); convert to grey / use MultiPageTiff",
-        )
+    """One grey-level frame and its stored bits per pixel (colour is refused)."""
+    data, bits = decode_image(path, colour="reject")
     return _as_native(data, path), bits
 
 
@@ -391,7 +346,7 @@ class MultiPageTiff(Recording):
             out = np.asarray(self._mm[start:stop])
             return _as_native(out, self.path)
         if self._pillow:
-            data = _pillow_pages(self.path, start, stop)
+            data = pillow_pages(self.path, start, stop)
         else:
             if self._tif is None:
                 self._tif = tifffile.TiffFile(self.path)
@@ -399,10 +354,10 @@ class MultiPageTiff(Recording):
                 data = self._tif.asarray(key=range(start, stop), series=self._series)
             except ValueError as exc:
                 # LZW without the optional imagecodecs package: Pillow decodes it
-                if not _needs_codec(exc) or self._series != 0:
+                if not needs_codec(exc) or self._series != 0:
                     raise
                 self._pillow = True
-                data = _pillow_pages(self.path, start, stop)
+                data = pillow_pages(self.path, start, stop)
         return _as_native(data.reshape(stop - start, *self.frame_shape), self.path)
 
     def _close(self) -> None:

@@ -82,8 +82,7 @@ from numpy.typing import NDArray
 
 from aerodb.errors import ConfigError
 from aerodb.stereo.attitude.layout import MarkerLayout, revolution_layout, write_layout
-from aerodb.stereo.attitude.pose import PoseFit, attitude_table
-from aerodb.stereo.attitude.table import write_attitude
+from aerodb.stereo.attitude.table import attitude_table, write_attitude
 from aerodb.stereo.calibration.calibfile import Calibration, save_calibration
 from aerodb.stereo.executors import as_executor, bounded_map
 from aerodb.stereo.geometry.camera import Camera
@@ -494,7 +493,7 @@ class SyntheticRecording:
         The marker layout (TOML, body axes).
     truth : Path
         The true attitude table (Parquet, the columns of
-        :data:`~aerodb.stereo.attitude.pose.ATTITUDE_COLUMNS`).
+        :data:`~aerodb.stereo.attitude.table.ATTITUDE_COLUMNS`).
     recipe_file : Path
         ``recipe.json``: the recipe's values.
     recipe : SyntheticRecipe
@@ -646,16 +645,14 @@ def render_recipe(
         out / "calibration.json",
     )
     layout_path = write_layout(layout, out / "markers.toml")
-    fit = PoseFit(
-        rotation=R,
-        centre_m=centre,
+    table = attitude_table(  # the exact motion: every marker, no residual
+        R,
+        centre,
         rms_m=np.zeros(n),
         n_markers=np.full(n, len(layout), np.int64),
         flags=np.zeros(n, np.int64),
-        residuals_m=np.zeros((n, len(layout))),
-        used=np.ones((n, len(layout)), bool),
+        t_s=motion["t_s"],
     )
-    table = attitude_table(fit, t_s=motion["t_s"])
     truth_path = write_attitude(
         table, out / "truth.parquet", metadata={"synthetic": True, "recipe": recipe.to_mapping()}
     )

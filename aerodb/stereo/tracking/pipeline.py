@@ -41,7 +41,8 @@ from numpy.typing import NDArray
 
 from aerodb.errors import TrackingError
 from aerodb.stereo.attitude.layout import MarkerLayout
-from aerodb.stereo.attitude.pose import PoseFit, TunnelFrame, attitude_table
+from aerodb.stereo.attitude.pose import TunnelFrame
+from aerodb.stereo.attitude.table import attitude_table
 from aerodb.stereo.calibration.calibfile import Calibration
 from aerodb.stereo.executors import as_executor, bounded_map
 from aerodb.stereo.geometry.camera import Camera
@@ -88,7 +89,7 @@ class TrackResult:
     Attributes
     ----------
     table : pandas.DataFrame
-        :func:`~aerodb.stereo.attitude.pose.attitude_table` (tunnel axes); ``attrs``
+        :func:`~aerodb.stereo.attitude.table.attitude_table` (tunnel axes); ``attrs``
         hold the conventions, the tracker settings and the counts.
     markers : MarkerTrack or None
         With ``keep_markers=True``.
@@ -226,17 +227,16 @@ def track(
         k: np.concatenate([getattr(c, k) for c in chunks])
         for k in ("frame", "rotation", "centre_m", "rms_m", "n_markers", "flags")
     }
-    N = len(layout)
-    fit = PoseFit(
-        rotation=cat["rotation"],
-        centre_m=cat["centre_m"],
+    table = attitude_table(
+        cat["rotation"],
+        cat["centre_m"],
         rms_m=cat["rms_m"],
         n_markers=cat["n_markers"],
         flags=cat["flags"],
-        residuals_m=np.zeros((len(cat["frame"]), N)),
-        used=np.zeros((len(cat["frame"]), N), bool),
+        t_s=t_s,
+        frame=cat["frame"],
+        tunnel=tunnel,
     )
-    table = attitude_table(fit, t_s=t_s, frame=cat["frame"], tunnel=tunnel)
     stats = {
         "frames": b - a,
         "chunks": len(chunks),

@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from aerodb.cli import cli
 from aerodb.stereo.attitude.table import read_attitude
-from aerodb.stereo.recordings.base import open_recording
+from aerodb.stereo.recordings import open_recording
 from aerodb.stereo.recordings.mraw import write_mraw
 
 

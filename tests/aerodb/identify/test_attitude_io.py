@@ -91,8 +91,7 @@ def test_empty_beta_column_is_ignored(tmp_path, table):
 @pytest.mark.parametrize("suffix", [".parquet", ".csv"])
 def test_reads_the_tracking_steps_table(tmp_path, suffix):
     """A table written by aerodb.stereo.attitude.table (the tracking issue's output)."""
-    from aerodb.stereo.attitude.pose import ATTITUDE_COLUMNS
-    from aerodb.stereo.attitude.table import write_attitude
+    from aerodb.stereo.attitude.table import ATTITUDE_COLUMNS, write_attitude
 
     n = 40
     t = np.arange(n) / 20000

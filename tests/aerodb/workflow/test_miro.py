@@ -14,7 +14,7 @@ from aerodb.db.query import diff, query
 from aerodb.db.store import open_db
 from aerodb.errors import ConfigError, WorkflowError
 from aerodb.identify import ModelReference, cm_alpha_from_b
-from aerodb.workflow.records import SYNTHETIC_FACILITY, SYNTHETIC_NOTE
+from aerodb.workflow.coefficient_records import SYNTHETIC_FACILITY, SYNTHETIC_NOTE
 from aerodb.workflow.run import run_study
 from cfd_postproc.flow import FreeStream
 

@@ -18,7 +18,8 @@ from aerodb.stereo.attitude.plots import (
     plot_pitch,
     save_figure,
 )
-from aerodb.stereo.attitude.pose import attitude_table, fit_pose
+from aerodb.stereo.attitude.pose import fit_pose
+from aerodb.stereo.attitude.table import pose_fit_table
 
 
 @pytest.fixture
@@ -32,7 +33,7 @@ def table() -> pd.DataFrame:
     centre = np.stack([1e-4 * np.sin(50 * t), np.zeros_like(t), -2e-4 * t], axis=1)
     pts = np.einsum("fij,nj->fni", rot.as_matrix(), layout.xyz_m) + centre[:, None, :]
     pts[100:110] = np.nan  # lost frames: gaps in the curves
-    return attitude_table(fit_pose(layout, pts), t_s=t)
+    return pose_fit_table(fit_pose(layout, pts), t_s=t)
 
 
 def _labels(fig) -> tuple[str, str]:

@@ -9,18 +9,16 @@ from scipy.spatial.transform import Rotation
 from aerodb.errors import PoseError
 from aerodb.stereo.attitude.layout import MarkerLayout, revolution_layout
 from aerodb.stereo.attitude.pose import (
-    ATTITUDE_COLUMNS,
     PoseFlag,
     TunnelFrame,
     aerodynamic_angles,
     angular_polar,
-    attitude_table,
     fit_pose,
     kabsch,
-    mean_rotation,
-    table_rotations,
     total_angle,
 )
+from aerodb.stereo.attitude.table import ATTITUDE_COLUMNS, pose_fit_table, table_rotations
+from aerodb.stereo.geometry.rotations import mean_rotation
 
 
 @pytest.fixture
@@ -172,7 +170,7 @@ def _row(rotation: np.ndarray):
         np.eye(3) * 0.05,  # three markers on the body axes
         (rotation @ (np.eye(3) * 0.05).T).T,
     )
-    return attitude_table(fit, fps=1.0).iloc[0]
+    return pose_fit_table(fit, fps=1.0).iloc[0]
 
 
 def test_nose_up_is_positive_pitch_and_alpha() -> None:
@@ -231,7 +229,7 @@ def test_lab_frame_x_downstream_z_up() -> None:
     body = np.eye(3) * 0.05
     pts = (r_lab @ body.T).T + [0.3, 0.1, 0.2]
     tunnel = TunnelFrame.from_flow([1.0, 0.0, 0.0], [0.0, 0.0, 1.0], origin_m=[0.3, 0.1, 0.2])
-    row = attitude_table(fit_pose(body, pts), fps=1.0, tunnel=tunnel).iloc[0]
+    row = pose_fit_table(fit_pose(body, pts), fps=1.0, tunnel=tunnel).iloc[0]
     assert row.alpha_deg == pytest.approx(2.0)
     assert row.pitch_deg == pytest.approx(2.0)
     assert (row.x_m, row.y_m, row.z_m) == pytest.approx((0.0, 0.0, 0.0), abs=1e-15)
@@ -246,9 +244,9 @@ def test_tare_defines_zero_attitude(layout: MarkerLayout, rng: np.random.Generat
     centre = origin + np.zeros((250, 3))
     pts = _observe(layout, rot_w, centre) + rng.normal(scale=5e-6, size=(250, 20, 3))
     fit = fit_pose(layout, pts)
-    tunnel = TunnelFrame.from_reference_pose(fit, slice(0, 50))
+    tunnel = TunnelFrame.from_reference_pose(fit.rotation, fit.centre_m, slice(0, 50))
     np.testing.assert_allclose(tunnel.origin_m, origin, atol=1e-5)
-    table = attitude_table(fit, fps=20_000, tunnel=tunnel)
+    table = pose_fit_table(fit, fps=20_000, tunnel=tunnel)
     np.testing.assert_allclose(table.pitch_deg, pitch, atol=0.01)
     np.testing.assert_allclose(table.alpha_deg, pitch, atol=0.01)
     np.testing.assert_allclose(table[["x_m", "y_m", "z_m"]], 0.0, atol=1e-5)
@@ -272,7 +270,7 @@ def test_attitude_table_columns_and_values(layout: MarkerLayout) -> None:
     centre = np.array([[1e-4, 0, 0], [0, -2e-4, 0], [0, 0, 0]])
     pts = _observe(layout, rot, centre)
     pts[2] = np.nan
-    table = attitude_table(fit_pose(layout, pts), t_s=[0.1, 0.2, 0.3], frame=[10, 11, 12])
+    table = pose_fit_table(fit_pose(layout, pts), t_s=[0.1, 0.2, 0.3], frame=[10, 11, 12])
     assert tuple(table.columns) == ATTITUDE_COLUMNS
     assert len(ATTITUDE_COLUMNS) == 10 + 9 + 3  # angles and centre, matrix, quality
     assert table["frame"].dtype == np.int64 and table["flags"].dtype == np.int64
@@ -286,7 +284,7 @@ def test_attitude_table_columns_and_values(layout: MarkerLayout) -> None:
     assert table.n_markers.tolist() == [20, 20, 0]
     assert table.attrs["conventions"]["euler"].startswith("intrinsic ZYX")
     with pytest.raises(PoseError, match="give t_s"):
-        attitude_table(fit_pose(layout, pts))
+        pose_fit_table(fit_pose(layout, pts))
 
 
 def test_angular_polar_planar_and_coning() -> None:

@@ -12,8 +12,14 @@ from scipy.spatial.transform import Rotation
 
 from aerodb.errors import InputFileError
 from aerodb.stereo.attitude.layout import revolution_layout
-from aerodb.stereo.attitude.pose import ATTITUDE_COLUMNS, attitude_table, fit_pose
-from aerodb.stereo.attitude.table import METADATA_KEY, read_attitude, write_attitude
+from aerodb.stereo.attitude.pose import fit_pose
+from aerodb.stereo.attitude.table import (
+    ATTITUDE_COLUMNS,
+    METADATA_KEY,
+    pose_fit_table,
+    read_attitude,
+    write_attitude,
+)
 
 
 @pytest.fixture
@@ -24,7 +30,7 @@ def table(rng: np.random.Generator) -> pd.DataFrame:
     pts += rng.normal(scale=1e-5, size=pts.shape)
     pts[5, :7] = np.nan  # a frame without a pose
     pts[9, 2] = np.nan
-    return attitude_table(fit_pose(layout, pts), fps=20_000.0, frame=np.arange(100, 140))
+    return pose_fit_table(fit_pose(layout, pts), fps=20_000.0, frame=np.arange(100, 140))
 
 
 @pytest.mark.parametrize("suffix", [".parquet", ".pq", ".csv"])

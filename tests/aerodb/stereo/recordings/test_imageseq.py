@@ -11,7 +11,7 @@ import tifffile
 from PIL import Image
 
 from aerodb.errors import RecordingError, RecordingHeaderError
-from aerodb.stereo.recordings.base import open_recording
+from aerodb.stereo.recordings import open_recording
 from aerodb.stereo.recordings.imageseq import (
     ImageSequence,
     MultiPageTiff,
@@ -168,7 +168,7 @@ def test_colour_and_float_images_are_refused(tmp_path: Path) -> None:
     (tmp_path / "junk.tif").write_bytes(b"not a tiff at all")
     with pytest.raises(RecordingHeaderError, match=r"junk\.tif: cannot read the TIFF"):
         MultiPageTiff(tmp_path / "junk.tif")
-    with pytest.raises(RecordingHeaderError, match=r"junk\.tif: cannot read the image"):
+    with pytest.raises(RecordingHeaderError, match=r"junk\.tif: cannot decode image"):
         ImageSequence([tmp_path / "junk.tif"])
     with pytest.raises(RecordingHeaderError, match="TIFF file not found"):
         MultiPageTiff(tmp_path / "absent.tif")

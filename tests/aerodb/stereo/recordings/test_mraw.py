@@ -16,7 +16,7 @@ from aerodb.errors import (
     RecordingHeaderError,
     TruncatedRecordingError,
 )
-from aerodb.stereo.recordings.base import open_recording
+from aerodb.stereo.recordings import open_recording
 from aerodb.stereo.recordings.mraw import (
     MrawRecording,
     pack_12bit,

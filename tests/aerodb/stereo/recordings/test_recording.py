@@ -9,7 +9,8 @@ import numpy as np
 import pytest
 
 from aerodb.errors import FrameIndexError, RecordingError, RecordingMismatchError
-from aerodb.stereo.recordings.base import RecordingPair, open_recording
+from aerodb.stereo.recordings import open_recording
+from aerodb.stereo.recordings.base import RecordingPair
 from aerodb.stereo.recordings.imageseq import write_image_sequence, write_multipage_tiff
 from aerodb.stereo.recordings.mraw import write_mraw
 

@@ -15,7 +15,8 @@ from aerodb.identify import ModelReference, cm_alpha_from_b, cm_q_from_a, identi
 from aerodb.stereo.attitude.layout import read_layout
 from aerodb.stereo.attitude.table import write_attitude
 from aerodb.stereo.calibration.calibfile import load_calibration
-from aerodb.stereo.recordings.base import RecordingPair, open_recording
+from aerodb.stereo.recordings import open_recording
+from aerodb.stereo.recordings.base import RecordingPair
 from aerodb.stereo.synthetic.recipe import SyntheticRecipe, render_recipe
 from aerodb.stereo.tracking.pipeline import track
 from cfd_postproc.flow import FreeStream

@@ -10,7 +10,7 @@ from aerodb.errors import ConfigError
 from aerodb.stereo.attitude.layout import read_layout
 from aerodb.stereo.attitude.table import read_attitude
 from aerodb.stereo.calibration.calibfile import load_calibration
-from aerodb.stereo.recordings.base import open_recording
+from aerodb.stereo.recordings import open_recording
 from aerodb.stereo.recordings.mraw import read_photron_header
 from aerodb.stereo.synthetic.raytrace import Markers, Sensor
 from aerodb.stereo.synthetic.recipe import (

@@ -143,7 +143,7 @@ def test_full_frame_detection_on_a_rendered_frame(secchi_rec, dot_rec):
     """Every well-visible marker is found within 0.1 px of its true image; nothing else."""
     from aerodb.stereo.attitude.layout import read_layout
     from aerodb.stereo.calibration.calibfile import load_calibration
-    from aerodb.stereo.recordings.base import open_recording
+    from aerodb.stereo.recordings import open_recording
     from aerodb.stereo.synthetic.raytrace import Markers, marker_truth
     from aerodb.stereo.synthetic.recipe import _body, recipe_motion
 

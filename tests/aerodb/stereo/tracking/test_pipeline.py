@@ -9,7 +9,8 @@ from aerodb.errors import StereoError
 from aerodb.stereo.attitude.layout import read_layout
 from aerodb.stereo.calibration.calibfile import load_calibration
 from aerodb.stereo.executors import as_executor, bounded_map
-from aerodb.stereo.recordings.base import RecordingPair, open_recording
+from aerodb.stereo.recordings import open_recording
+from aerodb.stereo.recordings.base import RecordingPair
 from aerodb.stereo.tracking.pipeline import chunk_ranges, marker_table, track
 
 

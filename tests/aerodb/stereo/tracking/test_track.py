@@ -16,7 +16,8 @@ from aerodb.stereo.attitude.layout import MarkerLayout, read_layout, revolution_
 from aerodb.stereo.attitude.pose import PoseFlag
 from aerodb.stereo.attitude.table import read_attitude
 from aerodb.stereo.calibration.calibfile import load_calibration
-from aerodb.stereo.recordings.base import RecordingPair, open_recording
+from aerodb.stereo.recordings import open_recording
+from aerodb.stereo.recordings.base import RecordingPair
 from aerodb.stereo.recordings.mraw import write_mraw
 from aerodb.stereo.synthetic.raytrace import Markers, marker_truth
 from aerodb.stereo.synthetic.recipe import SyntheticRecipe, recipe_motion

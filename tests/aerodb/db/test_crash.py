@@ -1,8 +1,11 @@
 """Crash safety and concurrent writers, with real processes, on both back ends.
 
-* A writer killed with SIGKILL at random points of an ingest leaves the database
-  at the previous commit (or, if the kill came after COMMIT, at the complete new
-  one), with the integrity check passing; nothing committed before is lost.
+* A writer killed with SIGKILL inside its write transaction (lock taken, values
+  partly written, everything written but COMMIT not sent) leaves the database at
+  the previous commit; killed just after COMMIT, at the complete new one; the
+  integrity check passes and nothing committed before is lost.  Where each kill
+  lands is forced by the writer's ``--kill-at`` hook, not by timing, so the test
+  asserts on every kill.
 * Two writers at once either both commit, one after the other, or the one that
   waited longer than its timeout gets ConcurrentWriteError; either way the
   history stays one chain and every reported commit holds all its values.
@@ -11,7 +14,6 @@
 from __future__ import annotations
 
 import os
-import random
 import signal
 import subprocess
 import sys
@@ -39,10 +41,11 @@ def _spawn(
     sleep: float = 0.0,
     timeout: float = 30.0,
     hold: str = "",
+    kill_at: str = "",
 ):
     env = {**os.environ, "PYTHONPATH": str(REPO)}
     args = {"url": url, "n": n, "tag": tag, "version": version, "sleep": sleep,
-            "timeout": timeout, "hold": hold}  # fmt: skip
+            "timeout": timeout, "hold": hold, "kill-at": kill_at}  # fmt: skip
     cmd = [sys.executable, "-m", "tests.aerodb.db.crash_writer"]
     for k, v in args.items():
         cmd += [f"--{k}", str(v)]
@@ -63,44 +66,56 @@ def _expected(n: int, tag: str, version: int) -> dict[float, float]:
     return {r.condition.mach: r.value for r in records(n, tag, version)}
 
 
-def test_sigkill_mid_ingest_leaves_the_previous_commit(db_url):
+# Where each SIGKILL lands: points of the writer's transaction, forced by the writer's
+# --kill-at hook (crash_writer.py), not by timing.  A version of 3000 values writes one
+# insert chunk and, from the second version on, 6 batches of closes: 7 progress reports.
+KILLS = [
+    ("locked", False),  # write lock taken, nothing written
+    ("progress:1", False),  # the new versions inserted, none of the old ones closed
+    ("progress:4", False),  # half of the old versions closed
+    ("before-commit", False),  # everything written, COMMIT not sent
+    ("after-commit", True),  # COMMIT returned: the new version must be there, whole
+    ("progress:7", False),  # the last close written
+    ("before-commit", False),
+    ("after-commit", True),
+]
+
+
+def test_sigkill_inside_the_transaction_leaves_the_previous_commit(db_url):
     n, tag = 3000, "kill"
-    rng = random.Random(20260509)
     with open_db(db_url, create=True) as db:
         ingest_records(db, records(n, tag, 0), message="version 0")
     seq, values = _state(db_url, tag)
     expected = _expected(n, tag, 0)
     assert (seq, values) == (1, expected)
-    mid_kills = 0
-    for attempt in range(1, 7):
-        proc = _spawn(db_url, n=n, tag=tag, version=attempt, sleep=0.01)
-        assert proc.stdout.readline().strip() == "ready"
-        # kill while the values are being written (after a random number of progress
-        # reports), or, once in a while, before the write lock is even taken
-        stop_after = rng.randint(0, 6)  # 7 reports: 1 insert chunk, 6 batches of closes
-        seen = 0
-        while seen < stop_after:
-            line = proc.stdout.readline()
-            if not line.startswith("progress"):
+    version = 0
+    for attempt, (stage, committed) in enumerate(KILLS, start=1):
+        proc = _spawn(db_url, n=n, tag=tag, version=attempt, kill_at=stage)
+        lines = []
+        for line in proc.stdout:
+            lines.append(line.strip())
+            if line.strip() == f"at {stage}":
                 break
-            seen += 1
-        time.sleep(rng.uniform(0.0, 0.008))
+        assert lines and lines[-1] == f"at {stage}", (stage, lines, proc.stderr.read())
         proc.send_signal(signal.SIGKILL)
-        proc.wait(timeout=30)
+        assert proc.wait(timeout=30) == -signal.SIGKILL, stage
         proc.stdout.close()
         proc.stderr.close()
         new_seq, values = _state(db_url, tag)
-        if new_seq == seq:
-            assert values == expected, f"attempt {attempt}: partial ingest visible"
-            mid_kills += 1
-        else:  # the kill came after COMMIT: the whole new version is there
-            assert new_seq == seq + 1
-            expected, seq = _expected(n, tag, attempt), new_seq
-            assert values == expected
-    assert mid_kills >= 4  # the test really killed writers in the middle
+        if committed:
+            # the kill came after COMMIT: the whole new version is there
+            assert new_seq == seq + 1, f"kill at {stage}: the commit is lost"
+            seq, version = new_seq, attempt
+            expected = _expected(n, tag, attempt)
+        else:
+            assert new_seq == seq, f"kill at {stage}: a commit appeared"
+        assert values == expected, f"kill at {stage}: partial ingest visible"
+    assert version == len(KILLS)  # the last kill was after a COMMIT
     _state(db_url, tag, deep=True)  # every digest recomputed from the stored content
     with open_db(db_url) as db:  # every earlier commit is still readable in full
-        for c in db.commits():
+        commits = db.commits()
+        assert [c.message for c in commits] == ["version 0", f"{tag} v5", f"{tag} v8"]
+        for c in commits:
             v = int(c.message.split(" v")[-1]) if " v" in c.message else 0
             df = query(db, configuration="crash-test", as_of=c.id)
             assert dict(zip(df["mach"], df["value"], strict=True)) == _expected(n, tag, v)

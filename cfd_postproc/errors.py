@@ -9,7 +9,11 @@ Hierarchy::
 
     CfdPostprocError
     ├── FormatError (ValueError)            file content does not parse
-    │   └── TruncatedFileError              file ends early
+    │   ├── TruncatedFileError              file ends early (or its last line is cut)
+    │   ├── CountMismatchError              a declared count differs from what is there
+    │   ├── EncodingError (UnicodeError)    a text file that is not UTF-8
+    │   ├── CorruptDataError                base64, compression or a number is damaged
+    │   └── ImplausibleValueError           a value outside the stated physical bounds
     ├── UnsupportedFormatError (ValueError) no reader for this file / format name
     ├── MissingFieldError (KeyError)        a required field/column is absent
     ├── NonFiniteDataError (ValueError)     NaN or inf in the data
@@ -32,8 +36,13 @@ from os import PathLike
 __all__ = [
     "CaseFileError",
     "CfdPostprocError",
+    "CorruptDataError",
+    "CountMismatchError",
+    "EncodingError",
     "FormatError",
+    "ImplausibleValueError",
     "InsufficientDataError",
+    "InvalidArgumentError",
     "MissingConnectivityError",
     "MissingFieldError",
     "NonFiniteDataError",
@@ -66,6 +75,11 @@ class FormatError(CfdPostprocError, ValueError):
         The offending line (shortened to 120 characters in the message).
     hint : str, optional
         What the user can do about it.
+    byte : int, optional
+        0-based byte offset of the offending data (binary or encoded content).
+    check : str, optional
+        The name of the check that failed (``"declared count"``, ``"complete last
+        line"``, ``"finite values"``, ``"bounds"``, ``"base64"``, ``"encoding"`` ...).
     """
 
     def __init__(
@@ -76,16 +90,22 @@ class FormatError(CfdPostprocError, ValueError):
         line: int | None = None,
         text: str | None = None,
         hint: str | None = None,
+        byte: int | None = None,
+        check: str | None = None,
     ) -> None:
         self.path = None if path is None else str(path)
         self.line = line
         self.text = text
         self.hint = hint
+        self.byte = byte
+        self.check = check
         self.detail = message
         where = self.path if self.path is not None else "<input>"
         if line is not None:
             where = f"{where}, line {line}"
-        msg = f"{where}: {message}"
+        if byte is not None:
+            where = f"{where}, byte {byte}"
+        msg = f"{where}: {message}" if check is None else f"{where}: {message} [check: {check}]"
         if text is not None:
             shown = text if len(text) <= 120 else text[:117] + "..."
             msg += f"\n    {shown!r}"
@@ -96,16 +116,37 @@ class FormatError(CfdPostprocError, ValueError):
     def __reduce__(self):  # keep pickling (process pools) working
         return (
             _rebuild_format_error,
-            (type(self), self.path, self.detail, self.line, self.text, self.hint),
+            (type(self), self.path, self.detail, self.line, self.text, self.hint, self.byte,
+             self.check),
         )
 
 
-def _rebuild_format_error(cls, path, detail, line, text, hint):
-    return cls(path, detail, line=line, text=text, hint=hint)
+def _rebuild_format_error(cls, path, detail, line, text, hint, byte=None, check=None):
+    return cls(path, detail, line=line, text=text, hint=hint, byte=byte, check=check)
 
 
 class TruncatedFileError(FormatError):
-    """A file ends before its format says it should."""
+    """A file ends before its format says it should, or its last line is cut short."""
+
+
+class CountMismatchError(FormatError):
+    """A count the file declares (points, cells, rows, zone sizes) differs from its content."""
+
+
+class EncodingError(FormatError, UnicodeError):
+    """A text file that is not valid UTF-8 (the message names the byte and the fix)."""
+
+
+class CorruptDataError(FormatError):
+    """Damaged encoded content: bad base64, a compressed block that does not inflate to
+    its declared size, or a number that does not parse strictly.
+    """
+
+
+class ImplausibleValueError(FormatError):
+    """A value outside the physical bounds the reader states (coordinates, pressures,
+    areas, force histories): a damaged file, not a result.
+    """
 
 
 class UnsupportedFormatError(CfdPostprocError, ValueError):
@@ -152,6 +193,12 @@ class ProfileError(CfdPostprocError, ValueError):
 
 class CaseFileError(CfdPostprocError, ValueError):
     """A case file with a missing, unknown or ill-typed key."""
+
+
+class InvalidArgumentError(CfdPostprocError, ValueError):
+    """An argument given to a reader that is not valid (a time that is not there, a
+    non-positive density, an unknown case type).
+    """
 
 
 class OpenSurfaceWarning(UserWarning):

@@ -27,7 +27,9 @@ line in the error.
 
 from __future__ import annotations
 
+import io
 import os
+import re
 from collections.abc import Sequence
 from pathlib import Path
 
@@ -36,7 +38,17 @@ import pandas as pd
 
 from ..errors import FormatError, MissingConnectivityError, MissingFieldError, UnknownPatchError
 from ..surface import SourceInfo, Surface
-from ._common import check_file, open_text, parse_rows, read_text, strip_gz
+from ._common import (
+    check_bounds,
+    check_file,
+    column_limits,
+    parse_rows,
+    read_bytes,
+    read_first_line,
+    read_text,
+    require_complete_last_line,
+    strip_gz,
+)
 
 __all__ = ["read_ascii", "read_ascii_table"]
 
@@ -45,12 +57,12 @@ _COORD = ("x-coordinate", "y-coordinate", "z-coordinate")
 _SHEAR = ("x-wall-shear", "y-wall-shear", "z-wall-shear")
 
 
+_NOT_NUMERIC = re.compile(rb"[^0-9eE+\-., \t\r\n]")
+"""Bytes a table of strict numbers never holds (hex, nan, words, other encodings)."""
+
+
 def _header(p: Path) -> tuple[list[str], str]:
-    try:
-        with open_text(p) as fh:
-            first = fh.readline()
-    except (OSError, EOFError) as exc:
-        raise FormatError(p, f"cannot read the header ({exc})") from exc
+    first = read_first_line(p)
     if not first.strip():
         raise FormatError(p, "the first line (column names) is empty", line=1)
     sep = "," if "," in first else r"\s+"
@@ -72,7 +84,7 @@ def _diagnose(p: Path, ncols: int, sep: str, exc: Exception | None) -> FormatErr
         parse_rows(rows, p, ncols=ncols, what="columns")
     except (FormatError, ValueError) as err:
         return err  # type: ignore[return-value]
-    return FormatError(p, f"the table does not parse ({exc})")
+    return FormatError(p, f"the table does not parse ({exc})", check="table syntax")
 
 
 def _read_columns(
@@ -83,14 +95,23 @@ def _read_columns(
     Comma-separated files go through pyarrow's multi-threaded CSV reader
     directly (the stripped header names given as column names, so that column
     selection works on Fluent's padded names); others through pandas' C engine.
+    The bytes are scanned first (one regex pass): anything but digits, signs,
+    points, exponents, separators and line ends sends the file to the strict
+    line-by-line parser, since the fast parsers accept hex (``0x10``) and read
+    ``nan`` as missing.  The last line must end with a line end.
     """
+    raw = read_bytes(p)
+    require_complete_last_line(raw[-200:].decode("latin-1"), p)
+    body = raw.find(b"\n") + 1
+    if body == 0 or _NOT_NUMERIC.search(raw, body) is not None:
+        raise _diagnose(p, len(names), sep, None)
     try:
         if sep == ",":
             import pyarrow.csv as pacsv
             import pyarrow.types as patypes
 
             table = pacsv.read_csv(
-                p,
+                io.BytesIO(raw),
                 read_options=pacsv.ReadOptions(column_names=names, skip_rows=1),
                 convert_options=pacsv.ConvertOptions(include_columns=use),
             )
@@ -102,8 +123,8 @@ def _read_columns(
                     raise _diagnose(p, len(names), sep, None)
                 cols[c] = col.to_numpy().astype(np.float64, copy=False)
         else:
-            df = pd.read_csv(p, sep=sep, engine="c", header=None, skiprows=1, names=names,
-                             usecols=use)
+            df = pd.read_csv(io.BytesIO(raw), sep=sep, engine="c", header=None, skiprows=1,
+                             names=names, usecols=use)
             n_rows = len(df)
             if any(not pd.api.types.is_numeric_dtype(df[c]) for c in use):
                 raise _diagnose(p, len(names), sep, None)
@@ -117,6 +138,9 @@ def _read_columns(
                           hint="re-export with the wall zones selected")
     if check_values and any(not np.isfinite(v).all() for v in cols.values()):
         raise _diagnose(p, len(names), sep, None)
+    limits, kinds = column_limits(use)
+    for k, c in enumerate(use):
+        check_bounds(cols[c], limits[k], p, "the table", kinds=kinds[k], names=[c])
     return cols
 
 

@@ -35,9 +35,17 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import FormatError, MissingFieldError
+from ..errors import CfdPostprocError, FormatError, MissingFieldError, NonFiniteDataError
 from ..surface import SourceInfo, Surface
-from ._common import check_file, unknown_patch_error
+from ._common import (
+    AREA_LIMIT,
+    COORDINATE_LIMIT,
+    PRESSURE_LIMIT,
+    check_bounds,
+    check_file,
+    unknown_patch_error,
+)
+from ._vtk import vtk_reading
 from .vtk_generic import surface_from_blocks
 
 __all__ = ["FLUENT_ZONE_TYPES", "read_cff", "read_cff_zones"]
@@ -86,9 +94,17 @@ def read_cff_zones(path: str | os.PathLike[str]) -> dict[str, Any]:
             c0 = np.concatenate([f[f"meshes/1/faces/c0/{k}"][()]
                                  for k in sorted(f["meshes/1/faces/c0"], key=int)])
     except OSError as exc:
-        raise FormatError(p, f"not a readable HDF5 Fluent case ({exc})") from exc
+        raise FormatError(p, f"not a readable HDF5 Fluent case ({exc})",
+                          check="HDF5 structure") from exc
     except KeyError as exc:
-        raise FormatError(p, f"not a Fluent CFF case: missing {exc}") from exc
+        raise FormatError(p, f"not a Fluent CFF case: missing {exc}",
+                          check="HDF5 structure") from exc
+    except Exception as exc:  # damaged datasets: h5py/numpy errors of any kind
+        raise FormatError(p, f"the Fluent CFF case is damaged ({type(exc).__name__}: {exc})",
+                          check="HDF5 structure") from exc
+    if not (len(names) == len(types) == len(lo) == len(hi)):
+        raise FormatError(p, f"{len(names)} zone names for {len(types)} zone types",
+                          check="declared count")
     zones = {
         n: (FLUENT_ZONE_TYPES.get(int(t), f"type-{int(t)}"), int(a), int(b))
         for n, t, a, b in zip(names, types, lo, hi, strict=True)
@@ -147,14 +163,13 @@ def read_cff(
         if any(w not in zones for w in wanted):
             raise unknown_patch_error(str(p), wanted, list(zones))
     field = pressure_field or "SV_P"
-    try:
-        with pv.VtkErrorCatcher(raise_errors=True):
-            reader = pv.FLUENTCFFReader(str(p))
-            reader.reader.ReadFacesOn()
-            reader.reader.EnableAllFaceArrays()
-            data = reader.read()
-    except Exception as exc:
-        raise FormatError(p, f"VTK's FLUENT CFF reader failed ({exc})") from exc
+    with vtk_reading(p, "VTK's FLUENT CFF reader"):
+        reader = pv.FLUENTCFFReader(str(p))
+        reader.reader.ReadFacesOn()
+        reader.reader.EnableAllFaceArrays()
+        data = reader.read()
+    if data is None or data.n_blocks == 0:
+        raise FormatError(p, "VTK's FLUENT CFF reader returned nothing", check="VTK reader")
     names = [data.get_block_name(i) for i in range(data.n_blocks)]
     cells = data[0]
     blocks = []
@@ -196,7 +211,11 @@ def read_cff(
             blocks, source=src, pressure_field=field, pressure_kind=kind, pressure_offset=offset
         )
     if cc is not None:
-        towards = _count_towards_c0(surf, info["c0"], zones, wanted, cc)
+        try:
+            towards = _count_towards_c0(surf, info["c0"], zones, wanted, cc)
+        except (IndexError, ValueError) as exc:
+            raise FormatError(p, f"face zone ids do not match the c0 cells ({exc})",
+                              check="declared count") from exc
         meta["faces_towards_c0"] = towards
         surf = replace(surf, source=SourceInfo(p, "fluent-cff", None, settings["origin"], meta))
     return surf
@@ -224,12 +243,26 @@ def _surface_2d(blocks, field, kind, offset, src, settings) -> Surface:
         pids.append(np.full(len(d), k, dtype=np.int32))
     meta = dict(src.metadata)
     meta["depth"] = depth
-    return Surface.from_face_vectors(
-        np.concatenate(centres), np.concatenate(areas), np.concatenate(pres),
-        patch_ids=np.concatenate(pids), patch_names=[n for n, _ in blocks],
-        pressure_kind=kind, pressure_offset=offset,
-        source=SourceInfo(src.path, src.format, None, src.program, meta),
-    )
+    c, a, pr = np.concatenate(centres), np.concatenate(areas), np.concatenate(pres)
+    for arr, lim, what, kind_ in ((c, COORDINATE_LIMIT, "face centres", "coordinate bound, m"),
+                                  (a, AREA_LIMIT, "face areas", "area bound, m^2"),
+                                  (pr, PRESSURE_LIMIT, f"pressure {field!r}",
+                                   "pressure bound, Pa")):
+        if not np.isfinite(arr).all():
+            raise NonFiniteDataError(f"{src.path}: {what} have NaN or inf")
+        check_bounds(arr, lim, src.path, what, kinds=kind_)
+    try:
+        return Surface.from_face_vectors(
+            c, a, pr,
+            patch_ids=np.concatenate(pids), patch_names=[n for n, _ in blocks],
+            pressure_kind=kind, pressure_offset=offset,
+            source=SourceInfo(src.path, src.format, None, src.program, meta),
+        )
+    except CfdPostprocError:
+        raise
+    except ValueError as exc:
+        raise FormatError(src.path, f"the face zones do not make a surface ({exc})",
+                          check="surface consistency") from exc
 
 
 def _count_towards_c0(surf: Surface, c0, zones, wanted, cc) -> int:

@@ -53,7 +53,7 @@ def report_files(path: str | os.PathLike[str]) -> list[Path]:
 
 
 def _read_out(p: Path) -> pd.DataFrame:
-    lines = read_text(p).splitlines()
+    lines = read_text(p, complete_last_line=True).splitlines()
     if len(lines) < 3:
         raise FormatError(p, f"a report file has 3 header lines, this one has {len(lines)} lines",
                           line=len(lines))
@@ -68,14 +68,14 @@ def _read_out(p: Path) -> pd.DataFrame:
         raise FormatError(p, "line 3 should be the parenthesised column list", line=3,
                           text=lines[2])
     rows = [(i + 1, ln) for i, ln in enumerate(lines[3:], start=3) if ln.strip()]
-    arr = parse_rows(rows, p, ncols=len(names), what="columns")
+    arr = parse_rows(rows, p, ncols=len(names), what="columns", names=names)
     df = pd.DataFrame(arr, columns=names)
     df.attrs["report"] = title[0]
     return df
 
 
 def _read_csv(p: Path) -> pd.DataFrame:
-    lines = read_text(p).splitlines()
+    lines = read_text(p, complete_last_line=True).splitlines()
     names = [c.strip().strip('"') for c in lines[0].split(",")]
     if not names or any(not n for n in names):
         raise FormatError(p, "a monitor CSV needs a header of column names", line=1,
@@ -89,7 +89,7 @@ def _read_csv(p: Path) -> pd.DataFrame:
                           text=lines[0])
     rows = [(i + 1, ln.replace(",", " ")) for i, ln in enumerate(lines[1:], start=1)
             if ln.strip()]
-    arr = parse_rows(rows, p, ncols=len(names), what="columns")
+    arr = parse_rows(rows, p, ncols=len(names), what="columns", names=names)
     df = pd.DataFrame(arr, columns=names)
     df.attrs["report"] = p.name.split(".")[0]
     return df

@@ -28,7 +28,7 @@ import shlex
 
 from ..errors import FormatError, MissingFieldError, TruncatedFileError
 from ..surface import Profile, SourceInfo
-from ._common import check_file, parse_rows, read_text
+from ._common import check_file, parse_rows, read_text, require_complete_last_line
 
 __all__ = ["read_xy"]
 
@@ -62,7 +62,8 @@ def read_xy(
         Fluent's operating pressure [Pa] for gauge quantities.
     """
     p = check_file(path)
-    lines = read_text(p).splitlines()
+    text = read_text(p)
+    lines = text.splitlines()
     title = ""
     labels: list[str] = []
     blocks: list[tuple[str, int, list[tuple[int, str]]]] = []
@@ -94,8 +95,9 @@ def read_xy(
     if current is not None:
         raise TruncatedFileError(
             p, f"curve {current[0]!r} (from line {current[1]}) has no closing ')'",
-            line=len(lines), hint="the file was cut off",
+            line=len(lines), hint="the file was cut off", check="closing parenthesis",
         )
+    require_complete_last_line(text, p)
     if not blocks:
         raise FormatError(p, "no ((xy/key/label ...) curve found", hint="is it a Fluent XY file?")
     xlabel = labels[0] if labels else "Position"
@@ -115,9 +117,10 @@ def read_xy(
             "gauge, relative to Fluent's operating pressure"
             + ("" if operating_pressure is not None else " (unknown: pass operating_pressure=)")
         )
+    columns = [_coordinate(xlabel), "pressure" if "pressure" in ylabel.lower() else ylabel]
     out = []
     for name, line, rows in blocks:
-        arr = parse_rows(rows, p, ncols=2, what="columns (x y)") if rows else None
+        arr = parse_rows(rows, p, ncols=2, what="columns (x y)", names=columns) if rows else None
         if arr is None:
             raise FormatError(p, f"curve {name!r} has no points", line=line)
         src = SourceInfo(p, "fluent-xy", None, "ANSYS Fluent", meta)

@@ -29,7 +29,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal
 
-from ..errors import FormatError, MissingFieldError
+from ..errors import CountMismatchError, FormatError, InvalidArgumentError, MissingFieldError
 from ..surface import SourceInfo, Surface
 from ._common import (
     choose_time,
@@ -40,6 +40,7 @@ from ._common import (
     read_text,
     unknown_patch_error,
 )
+from ._vtk import vtk_reading
 from .vtk_generic import surface_from_blocks
 
 __all__ = ["case_layout", "is_case_dir", "read_boundary", "read_case"]
@@ -77,10 +78,16 @@ def case_layout(case: str | os.PathLike[str]) -> dict[str, list[float]]:
 _COMMENT_RE = re.compile(r"//[^\n]*|/\*.*?\*/", re.DOTALL)
 _ENTRY_RE = re.compile(r"([^\s{}();]+)\s*\{([^{}]*)\}")
 _TYPE_RE = re.compile(r"\btype\s+([^\s;]+)\s*;")
+_NFACES_RE = re.compile(r"\bnFaces\s+(\d+)\s*;")
 
 
 def read_boundary(path: str | os.PathLike[str]) -> dict[str, str]:
     """Patch name -> type from a ``constant/polyMesh/boundary`` file (gzip allowed)."""
+    return {n: t for n, (t, _) in _boundary_entries(path).items()}
+
+
+def _boundary_entries(path: str | os.PathLike[str]) -> dict[str, tuple[str, int | None]]:
+    """Patch name -> (type, nFaces or None) from a boundary file."""
     p = Path(path)
     if not p.exists() and Path(str(p) + ".gz").exists():
         p = Path(str(p) + ".gz")
@@ -89,13 +96,14 @@ def read_boundary(path: str | os.PathLike[str]) -> dict[str, str]:
     if start >= 0:
         close = text.find("}", start)
         text = text[close + 1 :]
-    out: dict[str, str] = {}
+    out: dict[str, tuple[str, int | None]] = {}
     for m in _ENTRY_RE.finditer(text):
         t = _TYPE_RE.search(m.group(2))
         if t is None:
             line = text[: m.start()].count("\n") + 1
             raise FormatError(p, f"patch {m.group(1)!r} has no type", line=line)
-        out[m.group(1)] = t.group(1)
+        nf = _NFACES_RE.search(m.group(2))
+        out[m.group(1)] = (t.group(1), int(nf.group(1)) if nf else None)
     if not out:
         raise FormatError(p, "no patches found in the boundary file")
     return out
@@ -154,7 +162,7 @@ def read_case(
         case_type = "decomposed" if dec and (not rec or max(dec) > max(rec)) else "reconstructed"
     if case_type not in ("reconstructed", "decomposed"):
         msg = f"{where}: case_type must be auto, reconstructed or decomposed, got {case_type!r}"
-        raise ValueError(msg)
+        raise InvalidArgumentError(msg)
     mesh_root = root / "processor0" if case_type == "decomposed" else root
     if not (mesh_root / "constant" / "polyMesh").is_dir():
         raise FormatError(
@@ -162,7 +170,8 @@ def read_case(
             "no mesh (constant/polyMesh) found",
             hint="run blockMesh, or read the decomposed case (processor*)",
         )
-    types = read_boundary(mesh_root / "constant" / "polyMesh" / "boundary")
+    entries = _boundary_entries(mesh_root / "constant" / "polyMesh" / "boundary")
+    types = {n: t for n, (t, _) in entries.items()}
     physical = [n for n, t in types.items() if t not in ("processor", "processorCyclic", "empty")]
     if patches is None:
         wanted = [n for n in physical if types[n] == "wall"]
@@ -181,27 +190,28 @@ def read_case(
     tname = _time_name(mesh_root, t)
 
     reader_cls = pv.POpenFOAMReader if case_type == "decomposed" else pv.OpenFOAMReader
-    reader = reader_cls(str(root / "system" / "controlDict"))
-    if case_type == "decomposed":
-        reader.case_type = "decomposed"
-        reader.reader.UpdateInformation()
-    reader.skip_zero_time = False
-    reader.cell_to_point_creation = False
-    reader.disable_all_patch_arrays()
-    vtk_names = set(reader.patch_array_names)
-    for n in wanted:
-        name = f"patch/{n}" if f"patch/{n}" in vtk_names else n
-        reader.enable_patch_array(name)
-    reader.disable_all_cell_arrays()
-    if field not in reader.cell_array_names:
-        raise MissingFieldError(
-            f"{where}: no field {field!r} at time {t:g} ({case_type}); fields: "
-            f"{', '.join(reader.cell_array_names) or 'none'}"
-        )
-    reader.enable_cell_array(field)
-    reader.set_active_time_value(t)
-    data = reader.read()
-    boundary = data["boundary"] if "boundary" in data.keys() else None
+    with vtk_reading(root, "VTK's OpenFOAM reader"):
+        reader = reader_cls(str(root / "system" / "controlDict"))
+        if case_type == "decomposed":
+            reader.case_type = "decomposed"
+            reader.reader.UpdateInformation()
+        reader.skip_zero_time = False
+        reader.cell_to_point_creation = False
+        reader.disable_all_patch_arrays()
+        vtk_names = set(reader.patch_array_names)
+        for n in wanted:
+            name = f"patch/{n}" if f"patch/{n}" in vtk_names else n
+            reader.enable_patch_array(name)
+        reader.disable_all_cell_arrays()
+        if field not in reader.cell_array_names:
+            raise MissingFieldError(
+                f"{where}: no field {field!r} at time {t:g} ({case_type}); fields: "
+                f"{', '.join(reader.cell_array_names) or 'none'}"
+            )
+        reader.enable_cell_array(field)
+        reader.set_active_time_value(t)
+        data = reader.read()
+    boundary = data["boundary"] if data is not None and "boundary" in data.keys() else None
     if boundary is None:
         raise FormatError(root, f"VTK returned no boundary patches at time {t:g}")
     blocks = []
@@ -209,6 +219,12 @@ def read_case(
         b = boundary[n] if n in boundary.keys() else None
         if b is None or field not in b.cell_data:
             raise MissingFieldError(f"{where}: patch {n!r} has no {field!r} values at time {t:g}")
+        declared = entries[n][1]
+        if case_type == "reconstructed" and declared is not None and b.n_cells != declared:
+            raise CountMismatchError(
+                mesh_root / "constant" / "polyMesh" / "boundary",
+                f"patch {n!r} declares nFaces {declared}, VTK read {b.n_cells} faces",
+                check="declared count")
         blocks.append((n, b))
 
     dims = foam_pressure_dimensions(mesh_root, field, [tname])

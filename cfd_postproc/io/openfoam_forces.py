@@ -37,7 +37,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from ..errors import FormatError, MissingFieldError
+from ..errors import FormatError, InvalidArgumentError, MissingFieldError
 from ..surface import SourceInfo
 from ._common import check_file, is_time_name, parse_rows, read_text, strip_gz
 
@@ -130,14 +130,16 @@ class ForceHistory:
         return self._sample(len(self.time) - 1)
 
     def at(self, time: float) -> ForceSample:
-        """The sample at ``time`` (within 1e-9 relative); ValueError if not written."""
+        """The sample at ``time`` (within 1e-9 relative); InvalidArgumentError (a ValueError)
+        if not written.
+        """
         k = int(np.argmin(np.abs(self.time - time)))
         if abs(self.time[k] - time) > 1e-9 * max(1.0, abs(time)):
             msg = (
                 f"{self.source.describe()}: no forces written at time {time:g} "
                 f"(nearest {self.time[k]:g}; range {self.time[0]:g} .. {self.time[-1]:g})"
             )
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         return self._sample(k)
 
     def to_dataframe(self) -> pd.DataFrame:
@@ -302,7 +304,7 @@ class _Table:
 
 def _read_table(path: Path, *, coefficients: bool) -> _Table:
     p = check_file(path)
-    lines = read_text(p).splitlines()
+    lines = read_text(p, complete_last_line=True).splitlines()
     title, meta, time_line, start = parse_header(lines)
     if time_line is None:
         raise FormatError(
@@ -319,7 +321,7 @@ def _read_table(path: Path, *, coefficients: bool) -> _Table:
     rows = _data_rows(lines, start, strip_parens=not coefficients)
     if not rows:
         raise FormatError(p, "the file has a header but no data rows", hint="has the run started?")
-    data = parse_rows(rows, p, ncols=1 + len(cols), what="columns")
+    data = parse_rows(rows, p, ncols=1 + len(cols), what="columns", names=["Time", *cols])
     return _Table(p, title, meta, cols, data)
 
 

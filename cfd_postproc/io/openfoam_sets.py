@@ -77,7 +77,7 @@ def read_set_table(path: str | os.PathLike[str]) -> pd.DataFrame:
     p = check_file(path)
     name = strip_gz(p)
     stem = name.rsplit(".", 1)[0]
-    lines = read_text(p).splitlines()
+    lines = read_text(p, complete_last_line=True).splitlines()
     if name.lower().endswith(".csv"):
         header = lines[0].strip()
         names = [c.strip() for c in header.split(",")]
@@ -86,7 +86,7 @@ def read_set_table(path: str | os.PathLike[str]) -> pd.DataFrame:
                               text=lines[0])
         rows = [(i + 1, ln.replace(",", " ")) for i, ln in enumerate(lines[1:], start=1)
                 if ln.strip()]
-        arr = parse_rows(rows, p, ncols=len(names), what="columns")
+        arr = parse_rows(rows, p, ncols=len(names), what="columns", names=names)
         coords = [c for c in names if c in _COORDS]
         if not coords:
             coords = names[:1]
@@ -98,7 +98,7 @@ def read_set_table(path: str | os.PathLike[str]) -> pd.DataFrame:
         ncols = len(rows[0][1].split())
         coords, fields = _raw_columns(stem, ncols, p)
         names = coords + fields
-        arr = parse_rows(rows, p, ncols=ncols, what="columns")
+        arr = parse_rows(rows, p, ncols=ncols, what="columns", names=names)
         set_name = "_".join(stem.split("_")[: len(stem.split("_")) - _n_fields(fields)])
     df = pd.DataFrame(arr, columns=names)
     df.attrs.update({"set": set_name, "coordinates": coords, "path": str(p)})

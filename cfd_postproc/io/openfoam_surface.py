@@ -46,6 +46,7 @@ from ._common import (
     strip_gz,
     unknown_patch_error,
 )
+from ._vtk import validate_vtk_file, vtk_reading
 from .vtk_generic import flatten_blocks, surface_from_blocks
 
 __all__ = ["RawTable", "read_raw_table", "read_surfaces", "resolve_time_dir"]
@@ -85,7 +86,7 @@ class RawTable:
 def read_raw_table(path: str | os.PathLike[str]) -> RawTable:
     """Parse a raw surface file (gzip allowed): header, column names, numeric rows."""
     p = check_file(path)
-    lines = read_text(p).splitlines()
+    lines = read_text(p, complete_last_line=True).splitlines()
     header = [(i + 1, ln) for i, ln in enumerate(lines[:5]) if ln.startswith("#")]
     if len(header) < 2:
         raise FormatError(
@@ -102,13 +103,13 @@ def read_raw_table(path: str | os.PathLike[str]) -> RawTable:
     names = header[1][1].lstrip("#").split()
     first = header[-1][0]
     rows = [(i + 1, ln) for i, ln in enumerate(lines[first:], start=first) if ln.strip()]
-    arr = parse_rows(rows, p, ncols=len(names), what="columns")
+    arr = parse_rows(rows, p, ncols=len(names), what="columns", names=names)
     if len(arr) != n:
-        from ..errors import TruncatedFileError
+        from ..errors import CountMismatchError, TruncatedFileError
 
-        cls = TruncatedFileError if len(arr) < n else FormatError
+        cls = TruncatedFileError if len(arr) < n else CountMismatchError
         raise cls(p, f"the header announces {n} rows, the file has {len(arr)}", line=1,
-                  text=header[0][1])
+                  text=header[0][1], check="declared count")
     return RawTable(field, location, pd.DataFrame(arr, columns=names), str(p))
 
 
@@ -222,13 +223,13 @@ def _vtk_surface(files, names, field, conv, meta, tval, where) -> Surface:
     blocks = []
     for f, n in zip(files, names, strict=True):
         check_file(f)
-        try:
-            with pv.VtkErrorCatcher(raise_errors=True):
-                data = pv.read(f)
-        except Exception as exc:
-            raise FormatError(f, f"VTK could not read the surface ({exc})") from exc
+        validate_vtk_file(f)
+        with vtk_reading(f, "VTK's surface reader"):
+            data = pv.read(f)
         if tval is None and "TimeValue" in data.field_data:
-            tval = float(np.asarray(data.field_data["TimeValue"]).ravel()[0])
+            tv = np.asarray(data.field_data["TimeValue"]).ravel()
+            if tv.size and np.isfinite(tv[0]):
+                tval = float(tv[0])
         leaves = flatten_blocks(data, n)
         if not leaves:
             raise FormatError(f, "the surface file holds no faces", hint="is it complete?")

@@ -31,9 +31,25 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from ..errors import FormatError, MissingConnectivityError, MissingFieldError
+from ..errors import (
+    CfdPostprocError,
+    CountMismatchError,
+    FormatError,
+    MissingConnectivityError,
+    MissingFieldError,
+    NonFiniteDataError,
+)
 from ..surface import SourceInfo, Surface
-from ._common import check_file, choose_time, unknown_patch_error
+from ._common import (
+    COORDINATE_LIMIT,
+    PRESSURE_LIMIT,
+    check_bounds,
+    check_file,
+    check_rho_inf,
+    choose_time,
+    unknown_patch_error,
+)
+from ._vtk import validate_tecplot, validate_vtk_file, vtk_reading
 
 __all__ = [
     "PRESSURE_NAMES",
@@ -190,6 +206,7 @@ def surface_from_blocks(
         if shear_field is not None and shear_field in mesh.cell_data:
             shear_all.append(shear_factor * np.asarray(mesh.cell_data[shear_field],
                                                        dtype=np.float64)[cell_index])
+        _check_patch(pts, off, conn, vals, field, name, where, source.path)
         pts_all.append(pts)
         conn_all.append(conn + n_pts)
         off_all.append(off[1:] + n_conn)
@@ -198,36 +215,72 @@ def surface_from_blocks(
         n_pts += len(pts)
         n_conn += len(conn)
     shear = np.concatenate(shear_all) if len(shear_all) == len(blocks) else None
-    return Surface.from_polygons(
-        np.concatenate(pts_all),
-        (np.concatenate([np.array([0]), *off_all[1:]]), np.concatenate(conn_all)),
-        np.concatenate(p_all) * factor,
-        pressure_location=loc,
-        patch_ids=np.concatenate(pid_all),
-        patch_names=names_in,
-        pressure_kind=pressure_kind,  # type: ignore[arg-type]
-        pressure_offset=pressure_offset,
-        wall_shear=shear,
-        source=source,
-    )
+    pressure = np.concatenate(p_all) * factor
+    check_bounds(pressure, PRESSURE_LIMIT, source.path, f"pressure {field!r} (x {factor:g})",
+                 kinds="pressure bound, Pa")
+    try:
+        return Surface.from_polygons(
+            np.concatenate(pts_all),
+            (np.concatenate([np.array([0]), *off_all[1:]]), np.concatenate(conn_all)),
+            pressure,
+            pressure_location=loc,
+            patch_ids=np.concatenate(pid_all),
+            patch_names=names_in,
+            pressure_kind=pressure_kind,  # type: ignore[arg-type]
+            pressure_offset=pressure_offset,
+            wall_shear=shear,
+            source=source,
+        )
+    except CfdPostprocError:
+        raise
+    except (ValueError, IndexError) as exc:  # what VTK returned does not make a surface
+        raise FormatError(source.path, f"the surface read does not hold together ({exc})",
+                          check="surface consistency") from exc
+
+
+def _check_patch(pts, off, conn, vals, field, name, where, path) -> None:
+    """What VTK returned for one patch: finite coordinates inside the bound, polygons
+    of >= 3 points inside the point range, finite pressure (its bound is checked in Pa).
+    """
+    if not np.isfinite(pts).all():
+        raise NonFiniteDataError(f"{where}: patch {name!r} has non-finite "
+                                 "point coordinates; the export is damaged")
+    check_bounds(pts, COORDINATE_LIMIT, path, f"points of patch {name!r}",
+                 kinds="coordinate bound, m")
+    sizes = np.diff(off)
+    if off[0] != 0 or off[-1] != len(conn) or (sizes < 3).any():
+        raise CountMismatchError(path, f"patch {name!r}: polygons with fewer than 3 points or "
+                                 "offsets that do not match the connectivity",
+                                 check="connectivity")
+    if conn.size and (conn.min() < 0 or conn.max() >= len(pts)):
+        raise CountMismatchError(path, f"patch {name!r}: connectivity refers to point "
+                                 f"{int(conn.max())} of {len(pts)}", check="connectivity range")
+    if not np.isfinite(vals).all():
+        raise NonFiniteDataError(f"{where}: patch {name!r}: {field!r} has NaN "
+                                 "or inf; the solver diverged or the export is damaged")
 
 
 # ----------------------------------------------------------------- readers
-def _vtk_errors_to_exceptions():
-    """Context in which VTK error messages become Python exceptions."""
-    import pyvista as pv
+def _generic_kind(
+    operating_pressure: float | None, rho_inf: float | None, where: str
+) -> tuple[float, str, float, dict]:
+    """(factor, kind, offset, metadata) of a generic reader's pressure.
 
-    return pv.VtkErrorCatcher(raise_errors=True)
-
-
-def _generic_kind(operating_pressure: float | None) -> tuple[str, float, dict]:
+    The rule of every generic reader, written once: the values are Pa, absolute;
+    ``operating_pressure`` makes them gauge with that offset; ``rho_inf`` (a
+    positive, finite density) multiplies kinematic values into Pa, gauge.
+    """
     if operating_pressure is None:
-        return "absolute", 0.0, {"pressure_note": "units not stored in the file: taken as Pa"}
-    return (
-        "gauge",
-        float(operating_pressure),
-        {"pressure_note": "gauge, offset = operating_pressure argument"},
-    )
+        kind, offset = "absolute", 0.0
+        meta: dict = {"pressure_note": "units not stored in the file: taken as Pa"}
+    else:
+        kind, offset = "gauge", float(operating_pressure)
+        meta = {"pressure_note": "gauge, offset = operating_pressure argument"}
+    factor = 1.0
+    if rho_inf is not None:
+        factor, kind = check_rho_inf(rho_inf, where), "gauge"
+        meta["rho_inf"] = factor
+    return factor, kind, offset, meta
 
 
 def _split_by_patch_id(mesh: Any, path: os.PathLike[str]) -> list[tuple[str, Any]] | None:
@@ -266,21 +319,15 @@ def read_vtk(
     import pyvista as pv
 
     p = check_file(path)
-    try:
-        with _vtk_errors_to_exceptions():
-            data = pv.read(p)
-    except Exception as exc:
-        raise FormatError(p, f"pyvista/VTK could not read the file ({exc})") from exc
+    validate_vtk_file(p)
+    with vtk_reading(p, "pyvista/VTK"):
+        data = pv.read(p)
     blocks = flatten_blocks(data, p.name.split(".")[0])
     if not blocks:
         raise FormatError(p, "the file holds no cells", hint="is it a complete export?")
     if len(blocks) == 1:
         blocks = _split_by_patch_id(blocks[0][1], p) or blocks
-    kind, offset, meta = _generic_kind(operating_pressure)
-    factor = 1.0
-    if rho_inf is not None:
-        factor, kind = float(rho_inf), "gauge"
-        meta["rho_inf"] = float(rho_inf)
+    factor, kind, offset, meta = _generic_kind(operating_pressure, rho_inf, str(p))
     src = SourceInfo(p, format_name, None, None, meta)
     surf = surface_from_blocks(
         blocks,
@@ -312,30 +359,28 @@ def read_cgns(
     import pyvista as pv
 
     p = check_file(path)
-    try:
-        with _vtk_errors_to_exceptions():
-            reader = pv.CGNSReader(str(p))
-            reader.load_boundary_patch = True
-            reader.enable_all_bases()
-            reader.enable_all_families()
-            reader.enable_all_cell_arrays()
-            reader.enable_all_point_arrays()
-            times = list(getattr(reader, "time_values", []) or [])
-            if times:
-                reader.set_active_time_value(choose_time(times, time, str(p)))
-            data = reader.read()
-    except Exception as exc:
-        raise FormatError(p, f"the CGNS reader failed ({exc})") from exc
+    factor, kind, offset, meta = _generic_kind(operating_pressure, rho_inf, str(p))
+    with vtk_reading(p, "the CGNS reader"):
+        reader = pv.CGNSReader(str(p))
+        reader.load_boundary_patch = True
+        reader.enable_all_bases()
+        reader.enable_all_families()
+        reader.enable_all_cell_arrays()
+        reader.enable_all_point_arrays()
+        times = list(getattr(reader, "time_values", []) or [])
+        if times:
+            reader.set_active_time_value(choose_time(times, time, str(p)))
+        data = reader.read()
+        bases, families = list(reader.base_array_names), list(reader.family_array_names)
     blocks = [(n, b) for n, b in _cgns_patches(data)]
     internal = False
     if not blocks:
         blocks = [(n, b) for n, b in flatten_blocks(data) if n == "Internal"]
         internal = True
-    kind, offset, meta = _generic_kind(operating_pressure)
     meta.update(
         {
-            "bases": list(reader.base_array_names),
-            "families": list(reader.family_array_names),
+            "bases": bases,
+            "families": families,
             "patches_from": "zones (no BC patches)" if internal else "BC_t patches",
         }
     )
@@ -344,8 +389,8 @@ def read_cgns(
         blocks,
         source=src,
         pressure_field=pressure_field,
-        factor=1.0 if rho_inf is None else float(rho_inf),
-        pressure_kind="gauge" if rho_inf is not None else kind,
+        factor=factor,
+        pressure_kind=kind,
         pressure_offset=offset,
         patches=patches,
     )
@@ -384,28 +429,23 @@ def read_ensight(
     import pyvista as pv
 
     p = check_file(path)
-    try:
-        with _vtk_errors_to_exceptions():
-            reader = pv.EnSightReader(str(p))
-            times = list(reader.time_values)
-            t = choose_time(times, time, str(p)) if times else None
-            if t is not None:
-                reader.set_active_time_value(t)
-            data = reader.read()
-    except ValueError:
-        raise
-    except Exception as exc:
-        raise FormatError(p, f"the EnSight reader failed ({exc})") from exc
+    factor, kind, offset, meta = _generic_kind(operating_pressure, rho_inf, str(p))
+    with vtk_reading(p, "the EnSight reader"):
+        reader = pv.EnSightReader(str(p))
+        times = list(reader.time_values)
+        t = choose_time(times, time, str(p)) if times else None
+        if t is not None:
+            reader.set_active_time_value(t)
+        data = reader.read()
     blocks = flatten_blocks(data)
-    kind, offset, meta = _generic_kind(operating_pressure)
     meta["times"] = times
     src = SourceInfo(p, "ensight", t, None, meta)
     return surface_from_blocks(
         blocks,
         source=src,
         pressure_field=pressure_field,
-        factor=1.0 if rho_inf is None else float(rho_inf),
-        pressure_kind="gauge" if rho_inf is not None else kind,
+        factor=factor,
+        pressure_kind=kind,
         pressure_offset=offset,
         patches=patches,
     )
@@ -433,24 +473,24 @@ def read_tecplot(
         raise FormatError(
             p, "binary Tecplot (.plt) cannot be read", hint="export Tecplot ASCII from the solver"
         )
-    try:
-        with _vtk_errors_to_exceptions():
-            reader = pv.TecplotReader(str(p))
-            reader.enable_all_data_arrays() if hasattr(reader, "enable_all_data_arrays") else None
-            data = reader.read()
-    except Exception as exc:
-        raise FormatError(p, f"the Tecplot reader failed ({exc})") from exc
+    factor, kind, offset, meta = _generic_kind(operating_pressure, rho_inf, str(p))
+    # VTK's Tecplot reader reads '5.0e-0Z' as 5.0 and crashes on some damaged
+    # files: the file is checked against its declared zone sizes first
+    validate_tecplot(p)
+    with vtk_reading(p, "the Tecplot reader"):
+        reader = pv.TecplotReader(str(p))
+        reader.enable_all_data_arrays() if hasattr(reader, "enable_all_data_arrays") else None
+        data = reader.read()
     blocks = flatten_blocks(data)
     if not blocks:
         raise FormatError(p, "no zone with cells found", hint="is the file complete?")
-    kind, offset, meta = _generic_kind(operating_pressure)
     src = SourceInfo(p, "tecplot", None, None, meta)
     return surface_from_blocks(
         blocks,
         source=src,
         pressure_field=pressure_field,
-        factor=1.0 if rho_inf is None else float(rho_inf),
-        pressure_kind="gauge" if rho_inf is not None else kind,
+        factor=factor,
+        pressure_kind=kind,
         pressure_offset=offset,
         patches=patches,
     )

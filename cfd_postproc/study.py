@@ -22,10 +22,8 @@ Decisions
 
 from __future__ import annotations
 
-import hashlib
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
-from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -34,6 +32,7 @@ from ._frozen import FrozenDict
 from .case import CfdCase, CfdConfiguration, CfdRun
 from .cavity import CavityMetric, cavity_metric, compare_configurations
 from .coefficients import BodyCoefficients, SweepResult, body_coefficients, fit_sweep
+from .digest import sha256_file
 from .errors import CaseFileError, InsufficientDataError, ProfileError
 from .integrate import IntegrationResult, integrate_pressure
 from .profile_method import ProfileCoefficients, compare_methods, estimate_from_profiles
@@ -50,18 +49,8 @@ __all__ = [
 ]
 
 
-def file_sha256(path: Path) -> str:
-    """SHA-256 of a file, or of every file below a folder (sorted by relative path)."""
-    h = hashlib.sha256()
-    p = Path(path)
-    files = [p] if p.is_file() else sorted(q for q in p.rglob("*") if q.is_file())
-    for f in files:
-        if p.is_dir():
-            h.update(str(f.relative_to(p)).encode())
-        with open(f, "rb") as fh:
-            for block in iter(lambda: fh.read(1 << 20), b""):
-                h.update(block)
-    return h.hexdigest()
+file_sha256 = sha256_file
+"""SHA-256 of a file or a folder's files (:func:`cfd_postproc.digest.sha256_file`)."""
 
 
 @dataclass(frozen=True, eq=False)

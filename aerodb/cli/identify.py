@@ -10,8 +10,8 @@ from typing import Any
 import click
 
 from aerodb.errors import AerodbError, ConfigError
-from aerodb.identify.attitude_io import read_attitude
-from aerodb.identify.case_io import read_case
+from aerodb.identify.attitude_io import read_attitude_record
+from aerodb.identify.case_io import read_miro_case
 from aerodb.identify.coefficients import CM_Q_MEANING, ModelReference
 from aerodb.identify.multi import joint_fit, pool
 from aerodb.identify.reduction import MODELS, identify
@@ -33,7 +33,7 @@ def _conditions(
         if given or area is not None:
             flags = ", ".join("--" + k.replace("_", "-") for k in given)
             raise click.UsageError(f"give either --case or the conditions, not both ({flags})")
-        return read_case(case)
+        return read_miro_case(case)
     missing = [k for k in _FLOW_OPTS if opts[k] is None]
     if missing:
         flags = ", ".join("--" + k.replace("_", "-") for k in missing)
@@ -216,7 +216,7 @@ def identify_command(
             attitude, label="identifying", file=sys.stderr, hidden=not show
         ) as files:
             for path in files:
-                rec = read_attitude(path)
+                rec = read_attitude_record(path)
                 records.append(rec)
                 results.append(
                     identify(

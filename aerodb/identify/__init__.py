@@ -27,9 +27,9 @@ Example
 
 from __future__ import annotations
 
-from aerodb.identify.attitude_io import read_attitude
+from aerodb.identify.attitude_io import attitude_record, read_attitude_record
 from aerodb.identify.attitude_record import AttitudeRecord
-from aerodb.identify.case_io import read_case
+from aerodb.identify.case_io import case_flow, read_miro_case
 from aerodb.identify.coefficients import (
     CM_Q_MEANING,
     NORMALISATION,
@@ -66,7 +66,9 @@ __all__ = [
     "identify",
     "joint_fit",
     "pool",
-    "read_attitude",
-    "read_case",
+    "attitude_record",
+    "read_attitude_record",
+    "case_flow",
+    "read_miro_case",
     "table2",
 ]

@@ -11,18 +11,57 @@ belongs to the workflow and is not validated here.
 from __future__ import annotations
 
 import tomllib
+from collections.abc import Mapping
 from os import PathLike
 from pathlib import Path
+from typing import Any
 
 from aerodb.errors import ConfigError
 from aerodb.identify.coefficients import ModelReference
 from cfd_postproc.errors import CaseFileError
 from cfd_postproc.flow import FreeStream
 
-__all__ = ["read_case"]
+__all__ = ["case_flow", "read_miro_case"]
 
 
-def read_case(path: str | PathLike[str]) -> tuple[FreeStream, ModelReference]:
+def case_flow(doc: Mapping[str, Any], where: str) -> FreeStream:
+    """The free stream the MiRo tests are reduced with: ``[miro] flow``, else ``[flow]``.
+
+    The one statement of this rule, used by :func:`read_miro_case` and by the
+    study's case loader (:func:`aerodb.workflow.studycase.load_study_case`).
+    The rig's tunnel conditions may differ from the CFD's, so a case may give
+    the tests their own free stream.
+
+    Parameters
+    ----------
+    doc : mapping
+        The parsed case file.
+    where : str
+        The file, for messages.
+
+    Raises
+    ------
+    ConfigError
+        No flow table, or one that :meth:`FreeStream.from_mapping` refuses; the
+        message names the file and the table.
+    """
+    miro = doc.get("miro")
+    miro_flow = miro.get("flow") if isinstance(miro, Mapping) else None
+    table, at = (
+        (miro_flow, f"{where} [miro] flow")
+        if miro_flow is not None
+        else (doc.get("flow"), f"{where} [flow]")
+    )
+    if not isinstance(table, Mapping):
+        msg = f"{where}: missing table [flow]" if miro_flow is None else f"{at} must be a table"
+        raise ConfigError(msg)
+    try:
+        return FreeStream.from_mapping(table, where=at)
+    except CaseFileError as exc:
+        raise ConfigError(str(exc)) from exc
+
+
+def read_miro_case(path: str | PathLike[str]) -> tuple[FreeStream, ModelReference]:
     """Free stream and model reference values of a case file.
 
     Raises
@@ -41,18 +80,8 @@ def read_case(path: str | PathLike[str]) -> tuple[FreeStream, ModelReference]:
     except tomllib.TOMLDecodeError as exc:
         msg = f"{path}: not valid TOML: {exc}"
         raise ConfigError(msg) from exc
-    miro = doc.get("miro")
-    miro_flow = miro.get("flow") if isinstance(miro, dict) else None
-    flow_table, where = (
-        (miro_flow, f"{path} [miro] flow")
-        if miro_flow is not None
-        else (doc.get("flow"), f"{path} [flow]")
-    )
     if not isinstance(doc.get("model"), dict):
         msg = f"{path}: missing table [model]"
-        raise ConfigError(msg)
-    if not isinstance(flow_table, dict):
-        msg = f"{path}: missing table [flow]" if miro_flow is None else f"{where} must be a table"
         raise ConfigError(msg)
     model = doc["model"]
     values = {}
@@ -72,8 +101,5 @@ def read_case(path: str | PathLike[str]) -> tuple[FreeStream, ModelReference]:
     except ConfigError as exc:
         msg = f"{path} [model]: {exc}"
         raise ConfigError(msg) from exc
-    try:
-        flow = FreeStream.from_mapping(flow_table, where=where)
-    except CaseFileError as exc:
-        raise ConfigError(str(exc)) from exc
+    flow = case_flow(doc, str(path))
     return flow, ref

@@ -21,18 +21,11 @@ from pathlib import Path
 from typing import Any, TypeVar
 
 from aerodb import __version__
+from cfd_postproc.digest import sha256_file
 
 __all__ = ["StepCache", "StepRecord", "hash_inputs"]
 
 T = TypeVar("T")
-
-
-def _sha256_file(path: Path) -> str:
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def hash_inputs(paths: list[Path] | tuple[Path, ...]) -> dict[str, str]:
@@ -42,9 +35,9 @@ def hash_inputs(paths: list[Path] | tuple[Path, ...]) -> dict[str, str]:
         p = Path(p)
         if p.is_dir():
             for f in sorted(q for q in p.rglob("*") if q.is_file()):
-                out[str(f)] = _sha256_file(f)
+                out[str(f)] = sha256_file(f)
         else:
-            out[str(p)] = _sha256_file(p)
+            out[str(p)] = sha256_file(p)
     return out
 
 

@@ -45,7 +45,7 @@ FACILITY = "MiRo rig"
 SYNTHETIC_FACILITY = "MiRo rig (SYNTHETIC recordings)"
 """Facility of MiRo values from rendered recordings: never mistaken for measurements."""
 SYNTHETIC_NOTE = (
-    "rendered by aerodb.stereo.synthetic.raytrace from the recipe in case.toml, then tracked and identified"
+    "rendered by aerodb.stereo.synthetic from the recipe in case.toml, then tracked and identified"
 )
 """Note on every value from rendered recordings."""
 

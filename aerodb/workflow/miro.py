@@ -29,12 +29,14 @@ from typing import Any
 import pandas as pd
 
 from aerodb.errors import AerodbError, WorkflowError
-from aerodb.identify import ModelReference, identify, joint_fit, pool, read_attitude, table2
+from aerodb.identify import ModelReference, attitude_record, identify, joint_fit, pool, table2
 from aerodb.identify.coefficients import cm_alpha_from_b, cm_q_from_a
 from aerodb.identify.result import IdentificationResult, JointResult, Pooled
+from aerodb.stereo.attitude.table import tare, write_attitude
 from aerodb.workflow.cache import StepCache, hash_inputs
 from aerodb.workflow.coefficient_records import miro_records
 from aerodb.workflow.studycase import MiroTest, StudyCase
+from cfd_postproc.digest import sha256_file
 
 __all__ = ["MiroResult", "MiroTestResult", "run_miro"]
 
@@ -148,12 +150,12 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
         return res.table, res.stats
 
     table, stats = cache.get_or_compute("miro-track", inputs, params, do_track)
-    from aerodb.stereo.attitude.table import write_attitude
-
+    if test.tare is not None:  # the model at rest defines the tunnel axes
+        table = tare(table, test.tare)
     out.mkdir(parents=True, exist_ok=True)
     attitude_path = out / f"{test.name.strip('#') or 'test'}.parquet"
-    write_attitude(table, attitude_path)
-    record = read_attitude(attitude_path)
+    write_attitude(table, attitude_path)  # for the user and `aerodb identify`; not read back
+    record = attitude_record(table, source=str(attitude_path), sha256=sha256_file(attitude_path))
     id_params = {"model": test.model, "t_start_s": test.t_start_s, "t_end_s": test.t_end_s,
                  "flow": flow.as_dict(), "d_m": ref.d_m, "iy": ref.iy_kg_m2, "test": test.name}
 

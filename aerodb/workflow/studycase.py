@@ -23,6 +23,8 @@ refuses any top-level key it does not know:
         frames = [0, 4000]                         # optional frame range [a, b)
         t_start_s = 0.02                           # optional identification window
         t_end_s = 0.4
+        tare = [0, 200]                            # optional: pair frames [a, b) with the model
+                                                   # locked at zero attitude define the tunnel axes
 
     or, instead of recordings, a **synthetic** recording recipe (rendered by the
     synthetic rig and labelled synthetic everywhere it appears)::
@@ -50,6 +52,7 @@ from pathlib import Path
 from typing import Any
 
 from aerodb.errors import ConfigError
+from aerodb.identify.case_io import case_flow
 from cfd_postproc.case import CfdCase, parse_case
 from cfd_postproc.errors import CaseFileError
 from cfd_postproc.flow import FreeStream
@@ -59,7 +62,7 @@ __all__ = ["MiroTest", "StudyCase", "load_study_case"]
 TOP_KEYS = {"name", "title", "model", "flow", "cfd", "miro", "regression", "report"}
 MIRO_KEYS = {"flow", "model", "tests", "variant"}
 TEST_KEYS = {"name", "markers", "calibration", "layout", "cam1", "cam2", "frames", "t_start_s",
-             "t_end_s", "model", "synthetic", "notes"}
+             "t_end_s", "model", "synthetic", "notes", "tare"}
 
 
 @dataclass(frozen=True)
@@ -81,6 +84,9 @@ class MiroTest:
     t_end_s: float | None
     model: str
     synthetic: Mapping[str, Any] | None = None
+    tare: tuple[int, int] | None = None
+    """Pair frames ``[a, b)`` with the model locked at zero attitude: they define the
+    tunnel axes (:func:`aerodb.stereo.attitude.table.tare`); None: the calibration's axes."""
 
     @property
     def is_synthetic(self) -> bool:
@@ -125,6 +131,20 @@ def _file(base: Path, value: Any, where: str, key: str) -> Path:
     return p
 
 
+def _frame_range(data: Mapping[str, Any], key: str, where: str,
+                 meaning: str) -> tuple[int, int] | None:
+    """``data[key]`` as a half-open range of pair frames ``(a, b)``, or None if absent."""
+    value = data.get(key)
+    if value is None:
+        return None
+    ok = (isinstance(value, list) and len(value) == 2
+          and all(isinstance(v, int) and not isinstance(v, bool) for v in value)
+          and 0 <= value[0] < value[1])
+    if not ok:
+        raise _err(where, f"key {key!r} must be [a, b] with 0 <= a < b{meaning}, got {value!r}")
+    return (value[0], value[1])
+
+
 def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTest:
     if not isinstance(data, Mapping):
         raise _err(where, "expected a table")
@@ -148,14 +168,8 @@ def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTes
     model = data.get("model", default_model)
     if model not in ("planar", "epicyclic"):
         raise _err(where, f"key 'model' must be 'planar' or 'epicyclic', got {model!r}")
-    frames = data.get("frames")
-    if frames is not None:
-        ok = (isinstance(frames, list) and len(frames) == 2
-              and all(isinstance(v, int) and not isinstance(v, bool) for v in frames)
-              and 0 <= frames[0] < frames[1])
-        if not ok:
-            raise _err(where, f"key 'frames' must be [a, b] with 0 <= a < b, got {frames!r}")
-        frames = (frames[0], frames[1])
+    frames = _frame_range(data, "frames", where, "")
+    tare = _frame_range(data, "tare", where, " (pair frames with the model at rest at zero attitude)")
     times = {}
     for key in ("t_start_s", "t_end_s"):
         v = data.get(key)
@@ -186,6 +200,7 @@ def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTes
         t_end_s=times["t_end_s"],
         model=model,
         synthetic=dict(synthetic) if synthetic is not None else None,
+        tare=tare,
     )
 
 
@@ -225,12 +240,7 @@ def load_study_case(path: str | Path) -> StudyCase:
     if bad:
         allowed = ", ".join(sorted(MIRO_KEYS))
         raise _err(where, f"unknown key(s) {', '.join(bad)}; allowed: {allowed}")
-    miro_flow = cfd.flow
-    if "flow" in miro:
-        try:
-            miro_flow = FreeStream.from_mapping(miro["flow"], where=f"{where}.flow")
-        except CaseFileError as exc:
-            raise ConfigError(str(exc)) from exc
+    miro_flow = case_flow(data, str(p))
     default_model = miro.get("model", "planar")
     tests_data = miro.get("tests", [])
     if not isinstance(tests_data, list):

@@ -46,6 +46,7 @@ __all__ = [
     "check_attitude_table",
     "pose_fit_table",
     "read_attitude",
+    "read_table",
     "table_rotations",
     "tare",
     "write_attitude",
@@ -358,6 +359,47 @@ def write_attitude(
     return p
 
 
+def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
+    """Read a table file as written: Parquet (with its ``aerodb.attitude`` metadata) or CSV.
+
+    The one reader of attitude-table files; :func:`read_attitude` and the
+    identification's :func:`aerodb.identify.read_attitude_record` check the
+    columns they need on its result.  CSV is parsed with round-trip float
+    precision, so the 17 significant digits :func:`write_attitude` writes read
+    back bit-exactly.
+
+    Returns
+    -------
+    pandas.DataFrame
+        The columns as stored (names stripped of surrounding blanks); ``attrs``
+        from the Parquet metadata.
+
+    Raises
+    ------
+    InputFileError
+        Missing file, unknown suffix, or a file that does not parse.
+    """
+    p = Path(path)
+    fmt = _format(p)
+    if not p.is_file():
+        raise InputFileError(p, "attitude table not found", hint="give the attitude table of the test")
+    attrs: dict[str, Any] = {}
+    try:
+        if fmt == "parquet":
+            arrow = pq.read_table(p)
+            raw = (arrow.schema.metadata or {}).get(METADATA_KEY)
+            if raw:
+                attrs = json.loads(raw.decode("utf-8"))
+            table = arrow.to_pandas()
+        else:
+            table = pd.read_csv(p, **_CSV_EXACT)
+    except (pa.ArrowException, OSError, ValueError, UnicodeDecodeError) as exc:
+        raise InputFileError(p, f"cannot read the attitude table: {exc}") from exc
+    table.columns = [str(c).strip() for c in table.columns]
+    table.attrs.update(attrs)
+    return table
+
+
 def read_attitude(path: str | os.PathLike[str]) -> pd.DataFrame:
     """Read an attitude table written by :func:`write_attitude` (or by hand, same columns).
 
@@ -371,22 +413,7 @@ def read_attitude(path: str | os.PathLike[str]) -> pd.DataFrame:
     InputFileError
         Missing file, a file that does not parse, or missing/non-numeric columns.
     """
-    p = Path(path)
-    fmt = _format(p)
-    if not p.is_file():
-        raise InputFileError(p, "attitude table not found")
-    attrs: dict[str, Any] = {}
-    try:
-        if fmt == "parquet":
-            arrow = pq.read_table(p)
-            raw = (arrow.schema.metadata or {}).get(METADATA_KEY)
-            if raw:
-                attrs = json.loads(raw.decode("utf-8"))
-            table = arrow.to_pandas()
-        else:
-            table = pd.read_csv(p, **_CSV_EXACT)
-    except (pa.ArrowException, OSError, ValueError, UnicodeDecodeError) as exc:
-        raise InputFileError(p, f"cannot read the attitude table: {exc}") from exc
-    out = check_attitude_table(table, str(p))
-    out.attrs.update(attrs)
+    table = read_table(path)
+    out = check_attitude_table(table, str(path))
+    out.attrs.update(table.attrs)
     return out

@@ -5,7 +5,7 @@ from __future__ import annotations
 import pytest
 
 from aerodb.errors import ConfigError
-from aerodb.identify.case_io import read_case
+from aerodb.identify.case_io import read_miro_case
 
 CASE = """
 [study]
@@ -25,7 +25,7 @@ t_k = 166.7
 def test_reads_model_and_flow(tmp_path):
     path = tmp_path / "case.toml"
     path.write_text(CASE)
-    flow, ref = read_case(path)
+    flow, ref = read_miro_case(path)
     assert flow.p == 51122.0 and flow.mach == 2.0
     assert ref.d_m == 0.04 and ref.iy_kg_m2 == 9.3e-4 and ref.area_m2 is None
 
@@ -37,7 +37,7 @@ def test_stagnation_flow_and_area(tmp_path):
             "iy_kg_m2 = 9.3e-4", "iy_kg_m2 = 9.3e-4\narea_m2 = 1.3e-3"
         )
     )
-    flow, ref = read_case(path)
+    flow, ref = read_miro_case(path)
     assert flow.basis == "stagnation" and flow.t == pytest.approx(165.56, abs=0.01)
     assert ref.area == 1.3e-3
 
@@ -57,19 +57,19 @@ def test_bad_case_files(tmp_path, edit, match):
     path = tmp_path / "case.toml"
     path.write_text(CASE.replace(*edit))
     with pytest.raises(ConfigError, match=match):
-        read_case(path)
+        read_miro_case(path)
 
 
 def test_missing_case_file(tmp_path):
     with pytest.raises(ConfigError, match="no such case file"):
-        read_case(tmp_path / "nope.toml")
+        read_miro_case(tmp_path / "nope.toml")
 
 
 def test_miro_flow_overrides_the_cfd_flow(tmp_path):
     path = tmp_path / "case.toml"
     path.write_text(CASE + "\n[miro]\nflow = { mach = 2.0, p0_pa = 4.1e5, t0_k = 298.0 }\n")
-    flow, _ = read_case(path)
+    flow, _ = read_miro_case(path)
     assert flow.basis == "stagnation" and flow.p0 == pytest.approx(4.1e5)
     path.write_text(CASE + "\n[miro]\nflow = { mach = 2.0 }\n")
     with pytest.raises(ConfigError, match=r"\[miro\] flow: give either p_pa"):
-        read_case(path)
+        read_miro_case(path)

@@ -11,7 +11,7 @@ import pytest
 from click.testing import CliRunner
 
 from aerodb.cli import cli
-from aerodb.identify import identify, read_attitude
+from aerodb.identify import identify, read_attitude_record
 
 from .conftest import damped, paper_ab
 
@@ -65,7 +65,7 @@ def test_json_per_test_and_pooled(tables, paper_flow, paper_ref):
     assert prov["flow"]["p_pa"] == 51122.0
     assert t2["planarity"]["is_planar"] is True
     # the CLI's JSON is the library's to_dict()
-    lib = identify(read_attitude(tables[0]), paper_flow, paper_ref, n_bootstrap=50).to_dict()
+    lib = identify(read_attitude_record(tables[0]), paper_flow, paper_ref, n_bootstrap=50).to_dict()
     assert json.loads(json.dumps(lib)) == t2
 
 
@@ -118,7 +118,7 @@ def test_bad_data_exit_1(tmp_path):
     res = runner.invoke(cli, ["identify", str(path), *PAPER])
     assert res.exit_code == 1 and "no oscillation" in res.output
     res = runner.invoke(cli, ["identify", str(tmp_path / "none.csv"), *PAPER])
-    assert res.exit_code == 1 and "no such file" in res.output
+    assert res.exit_code == 1 and "attitude table not found" in res.output
     case = tmp_path / "c.toml"
     case.write_text("[model]\nd_m = 0.04\n[flow]\nmach = 2\np_pa = 1e5\nt_k = 300\n")
     res = runner.invoke(cli, ["identify", str(path), "--case", str(case)])

@@ -340,64 +340,6 @@ def _recipe(path: str) -> dict[str, Any]:
         raise InputFileError(p, f"not valid TOML: {exc}") from exc
 
 
-def _table(recipe: dict, key: str, known: set[str], source: str) -> dict:
-    t = recipe.get(key, {})
-    if not isinstance(t, dict):
-        raise ConfigError(f"{source}: [{key}] must be a table")
-    bad = set(t) - known
-    if bad:
-        raise ConfigError(
-            f"{source}: unknown key(s) {sorted(bad)} in [{key}]; known: {sorted(known)}"
-        )
-    return t
-
-
-def _rig_and_sensor(recipe: dict, source: str, target_point, view_direction):
-    from aerodb.stereo.synthetic.raytrace import Sensor, stereo_rig
-
-    rig = _table(
-        recipe,
-        "rig",
-        {
-            "preset",
-            "image_size",
-            "pixel_pitch",
-            "focal_length",
-            "distance",
-            "angle_deg",
-            "distortion",
-        },
-        source,
-    )
-    if rig.get("preset", "paper") != "paper":
-        raise ConfigError(
-            f"{source}: [rig].preset must be 'paper' (the only preset), got {rig['preset']!r}"
-        )
-    kw = {k: rig[k] for k in ("pixel_pitch", "focal_length", "distance", "angle_deg") if k in rig}
-    if "image_size" in rig:
-        kw["image_size"] = tuple(rig["image_size"])
-    if "distortion" in rig:
-        kw["dist"] = rig["distortion"]
-    cams = stereo_rig(target=target_point, view_direction=view_direction, **kw)
-    sen = _table(
-        recipe,
-        "sensor",
-        {"bits", "full_well_e", "read_noise_e", "blur_sigma_px", "supersample", "noise"},
-        source,
-    )
-    try:
-        sensor = Sensor(**sen)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{source}: [sensor]: {exc}") from exc
-    return cams, sensor
-
-
-def _write_image(path: Path, img: np.ndarray) -> Path:
-    from aerodb.stereo.recordings.images import write_image
-
-    return write_image(path.with_suffix(".png" if img.dtype == np.uint8 else ".tif"), img)
-
-
 @stereo.group()
 def synth() -> None:
     """Render synthetic images with their truth (plan a setup, test the pipeline)."""
@@ -426,49 +368,10 @@ def synth_target_cmd(recipe, out) -> None:
     Example:
       aerodb stereo synth target recipe.toml --out synth/
     """
-    from aerodb.stereo.calibration.calibfile import Calibration, save_calibration
-    from aerodb.stereo.calibration.target import cube_target, picks_to_toml, target_to_toml
-    from aerodb.stereo.synthetic.raytrace import render_target
+    from aerodb.stereo.synthetic.target import render_target_recipe
 
     try:
-        r = _recipe(recipe)
-        tt = _table(r, "target", {"square", "squares", "pick_noise_px"}, recipe)
-        extra = set(r) - {"rig", "sensor", "target", "seed", "kind"}
-        if extra:
-            raise ConfigError(f"{recipe}: unknown table(s) {sorted(extra)}")
-        tg = cube_target(float(tt.get("square", 0.01)), int(tt.get("squares", 12)))
-        L = tg.faces[0].square * tg.faces[0].squares[0]
-        cams, sensor = _rig_and_sensor(r, recipe, (0.35 * L,) * 3, (1.0, 1.0, 1.0))
-        seed = int(r.get("seed", 0))
-        rng = np.random.default_rng(seed)
-        o = Path(out)
-        o.mkdir(parents=True, exist_ok=True)
-        (o / "target.toml").write_text(target_to_toml(tg), encoding="utf-8")
-        picks = []
-        with (o / "corners_truth.csv").open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["camera", "face", "i", "j", "u", "v"])
-            for k, cam in enumerate(cams):
-                img = render_target(cam, tg, sensor, seed=(seed, k))
-                _write_image(o / cam.name, img)
-                for f in tg.faces:
-                    uv = cam.project(f.points())
-                    for (i, j), (u, v) in zip(f.grid(), uv, strict=True):
-                        w.writerow([cam.name, f.name, i, j, f"{u:.6f}", f"{v:.6f}"])
-                picks.append(
-                    {
-                        f.name: cam.project(f.extreme_points())
-                        + rng.normal(0, float(tt.get("pick_noise_px", 1.0)), (4, 2))
-                        for f in tg.faces
-                    }
-                )
-        (o / "picks.toml").write_text(
-            picks_to_toml([c.name for c in cams], picks), encoding="utf-8"
-        )
-        save_calibration(
-            Calibration(cameras=cams, world="target frame (truth)", method="synth"),
-            o / "truth.json",
-        )
+        o = render_target_recipe(_recipe(recipe), out, where=recipe)
         click.echo(f"wrote {o}")
     except AerodbError as exc:
         _fail(exc)
@@ -480,156 +383,71 @@ def synth_target_cmd(recipe, out) -> None:
 @click.option(
     "--workers", type=click.IntRange(1), default=None, help="Processes (default: all cores)."
 )
-def synth_recording_cmd(recipe, out, workers) -> None:
-    """Render a recording of the marked body oscillating in pitch and yaw.
+@click.option("--json", "as_json", is_flag=True, help="Print what was written as JSON.")
+def synth_recording_cmd(recipe, out, workers, as_json) -> None:
+    """Render a synthetic MiRo test: two recordings, their calibration, layout and truth.
 
-    Writes camera1.tif / camera2.tif (multi-page), truth.json (cameras),
-    markers.csv (layout, body frame), poses.csv and markers_truth.csv (per
-    frame and camera: u, v, visible).
+    RECIPE is a TOML file of the synthetic recipe, the same keys as a MiRo
+    test's [synthetic] table in case.toml (aerodb.stereo.synthetic.recipe
+    documents each key; a [synthetic] table or top-level keys).  Writes
+    cam1/cam2 (.cihx + .mraw), calibration.json, markers.toml (the layout
+    `stereo track --layout` reads), truth.parquet (the true attitude table)
+    and recipe.json.
 
     \b
     Example recipe:
-      [body]
-      calibre = 0.04
-      length = 0.2
-      [markers]
-      stations = [-0.06, -0.02, 0.02]
-      per_ring = 6
-      kind = "secchi"
-      radius = 0.004
-      [motion]
-      frames = 20
-      rate_hz = 20000
-      pitch_amplitude_deg = 2.0
-      frequency_hz = 29.6
-      decay_per_s = 10.0
+      frequency_hz = 29.86     # B / 2π of Eq 14
+      damping_per_s = -11.09   # A of Eq 13
+      duration_s = 0.1
+      fps = 2000.0
+      markers = "secchi"
     \b
     Example:
       aerodb stereo synth recording recipe.toml --out rec/
+      aerodb stereo track --calib rec/calibration.json --layout rec/markers.toml \\
+        --cam1 rec/cam1.cihx --cam2 rec/cam2.cihx --out rec/attitude.parquet
     """
     import concurrent.futures as cf
 
-    from aerodb.stereo.calibration.calibfile import Calibration, save_calibration
-    from aerodb.stereo.geometry.rotations import euler_to_matrix
-    from aerodb.stereo.recordings.imageseq import write_multipage_tiff
-    from aerodb.stereo.synthetic.raytrace import (
-        BodyOfRevolution,
-        Markers,
-        marker_truth,
-        render_recording,
-        ring_markers,
-    )
+    from aerodb.stereo.synthetic.recipe import SyntheticRecipe, render_recipe
 
     try:
-        r = _recipe(recipe)
-        b = _table(r, "body", {"calibre", "length", "nose_length"}, recipe)
-        m = _table(r, "markers", {"stations", "per_ring", "kind", "radius", "layout"}, recipe)
-        mo = _table(
-            r,
-            "motion",
-            {
-                "frames",
-                "rate_hz",
-                "pitch_amplitude_deg",
-                "yaw_amplitude_deg",
-                "frequency_hz",
-                "decay_per_s",
-                "roll_rate_deg_s",
-            },
-            recipe,
-        )
-        body = BodyOfRevolution.ogive_cylinder(
-            float(b.get("calibre", 0.04)),
-            float(b.get("length", 0.2)),
-            float(b.get("nose_length", 0.08)),
-        )
-        if "layout" in m:  # a marker layout file (aerodb.stereo.attitude.layout), body frame
-            from aerodb.stereo.attitude.layout import read_layout
-
-            lp = Path(m["layout"])
-            markers = Markers.from_layout(
-                read_layout(lp if lp.is_absolute() else Path(recipe).parent / lp)
-            )
-        else:
-            markers = ring_markers(
-                body,
-                m.get("stations", [-0.06, -0.02, 0.02]),
-                int(m.get("per_ring", 6)),
-                m.get("kind", "secchi"),
-                float(m.get("radius", 0.004)),
-            )
-        cams, sensor = _rig_and_sensor(r, recipe, (0.0, 0.0, 0.0), (0.0, -1.0, 0.0))
-        nf = int(mo.get("frames", 20))
-        rate = float(mo.get("rate_hz", 20000.0))
-        tt = np.arange(nf) / rate
-        env = np.exp(-float(mo.get("decay_per_s", 10.0)) * tt)
-        om = 2 * np.pi * float(mo.get("frequency_hz", 29.6))
-        pitch = np.radians(float(mo.get("pitch_amplitude_deg", 2.0))) * env * np.cos(om * tt)
-        yaw = np.radians(float(mo.get("yaw_amplitude_deg", 1.0))) * env * np.sin(om * tt)
-        roll = np.radians(float(mo.get("roll_rate_deg_s", 0.0))) * tt
-        R = euler_to_matrix(yaw, pitch, roll)
-        t = np.zeros((nf, 3))
-        o = Path(out)
-        o.mkdir(parents=True, exist_ok=True)
+        table = _recipe(recipe)
+        if "synthetic" in table:
+            if set(table) - {"synthetic"}:
+                raise ConfigError(
+                    f"{recipe}: give the recipe as [synthetic] or top-level keys, not both"
+                )
+            table = table["synthetic"]
+        rec = SyntheticRecipe.from_mapping(table, where=recipe)
         with (
             cf.ProcessPoolExecutor(max_workers=workers) as ex,
-            click.progressbar(length=2 * nf, label="rendering", file=sys.stderr) as bar,
+            click.progressbar(length=2 * rec.n_frames, label="rendering", file=sys.stderr) as bar,
         ):
             done = [0]
 
-            def tick(k: int) -> None:
+            def tick(k: int, total: int) -> None:
                 bar.update(k - done[0])
                 done[0] = k
 
-            frames = render_recording(
-                cams,
-                body,
-                markers,
-                R,
-                t,
-                sensor,
-                seed=int(r.get("seed", 0)),
-                executor=ex,
-                progress=tick,
+            res = render_recipe(rec, out, executor=ex, progress=tick)
+        written = {
+            "cam1": str(res.cam1),
+            "cam2": str(res.cam2),
+            "calibration": str(res.calibration),
+            "layout": str(res.layout),
+            "truth": str(res.truth),
+            "recipe": str(res.recipe_file),
+            "frames": res.n_frames,
+            "fps": res.fps,
+            "render_s": round(res.render_s, 3),
+        }
+        if as_json:
+            click.echo(json.dumps(written))
+        else:
+            click.echo(
+                f"wrote {res.n_frames} frame pairs to {Path(out)} in {written['render_s']} s"
             )
-        for k, cam in enumerate(cams):
-            write_multipage_tiff(frames[k], o / f"{cam.name}.tif", fps=rate)
-        save_calibration(
-            Calibration(cameras=cams, world="tunnel frame (truth)", method="synth"),
-            o / "truth.json",
-        )
-        _, uv, vis = marker_truth(cams, body, markers, R, t)
-        with (o / "markers.csv").open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["marker", "kind", "x", "y", "z", "radius"])
-            for i, (p, kd, rad) in enumerate(
-                zip(markers.positions, markers.kinds, markers.radius, strict=True)
-            ):
-                w.writerow([i, kd, *(f"{x:.9g}" for x in p), f"{rad:.6g}"])
-        with (o / "poses.csv").open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["frame", "time_s", "yaw_rad", "pitch_rad", "roll_rad", "tx", "ty", "tz"])
-            for f in range(nf):
-                w.writerow(
-                    [f, f"{tt[f]:.9g}", f"{yaw[f]:.9g}", f"{pitch[f]:.9g}", f"{roll[f]:.9g}", *t[f]]
-                )
-        with (o / "markers_truth.csv").open("w", newline="", encoding="utf-8") as fh:
-            w = csv.writer(fh)
-            w.writerow(["frame", "marker", "camera", "u", "v", "visible"])
-            for f in range(nf):
-                for i in range(len(markers)):
-                    for k, cam in enumerate(cams):
-                        w.writerow(
-                            [
-                                f,
-                                i,
-                                cam.name,
-                                f"{uv[f, i, k, 0]:.6f}",
-                                f"{uv[f, i, k, 1]:.6f}",
-                                int(vis[f, i, k]),
-                            ]
-                        )
-        click.echo(f"wrote {o}")
     except AerodbError as exc:
         _fail(exc)
 

@@ -17,12 +17,59 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402
 import numpy as np  # noqa: E402
+from matplotlib.axes import Axes  # noqa: E402
+from numpy.typing import ArrayLike  # noqa: E402
 
 from aerodb.identify.attitude_record import AttitudeRecord  # noqa: E402
 from aerodb.identify.result import IdentificationResult  # noqa: E402
 from aerodb.stereo.attitude.plots import save_figure  # noqa: E402
 
-__all__ = ["plot_fits"]
+__all__ = ["draw_fit", "plot_fits"]
+
+
+def draw_fit(ax: Axes, res: IdentificationResult, t_s: ArrayLike, alpha_deg: ArrayLike) -> None:
+    """Draw one test's fit into ``ax``: measured α [deg] (points) against t [s], the fitted
+    model over the window (Eq 12, or Im ξ of the two-arm model), the window's limits, and a
+    title with f, A and the coefficients.  The one drawing of a fit, used by
+    :func:`plot_fits` and the study's report.
+    """
+    pfit = res.fits["planar"]
+    ax.plot(t_s, alpha_deg, ".", ms=1.5, color="0.55", label="measured α")
+    tt = np.linspace(pfit.t[0], pfit.t[-1], 4000)
+    epi = res.fits.get("epicyclic")
+    if res.model == "epicyclic" and epi is not None:
+        ax.plot(
+            tt,
+            np.rad2deg(epi.model(tt).imag),
+            "-",
+            lw=1.2,
+            color="C0",
+            label="fit, two-arm model: Im ξ",
+        )
+    else:
+        ax.plot(
+            tt,
+            np.rad2deg(pfit.model(tt)),
+            "-",
+            lw=1.2,
+            color="C3",
+            label=r"fit, Eq 12: $\alpha_{max}\,e^{At}\sin(Bt+\varphi_0)+\alpha_0$",
+        )
+    for x in (pfit.window.t_start_s, pfit.window.t_end_s):
+        ax.axvline(x, color="0.3", lw=0.6, ls=":")
+    e = res.estimates
+    title = (
+        f"{res.label} ({res.model}): f = {e['frequency_hz'].value:.3f} Hz, "
+        f"A = {e['A_per_s'].value:.2f} 1/s, Cmα = {e['cm_alpha'].value:.3f}, "
+        f"Cmq+Cmα̇ = {e['cm_q'].value:.1f}"
+    )
+    if res.model == "planar" and (res.planarity or {}).get("planar_fit_adequate") is False:
+        title += "\nplanar fit INADEQUATE: the motion is not planar (use --model epicyclic)"
+    ax.set_title(title, fontsize=9)
+    ax.set_xlabel("time t [s]")
+    ax.set_ylabel("angle of attack α = pitch θ [deg]")
+    ax.grid(alpha=0.3)
+    ax.legend(fontsize=7, loc="upper right")
 
 
 def plot_fits(
@@ -62,44 +109,7 @@ def plot_fits(
         gridspec_kw={"width_ratios": [2.2, 1]} if polar else None,
     )
     for row, (res, rec) in enumerate(zip(results, records, strict=True)):
-        ax = axes[row, 0]
-        pfit = res.fits["planar"]
-        ax.plot(rec.t_s, np.rad2deg(rec.alpha_rad), ".", ms=1.5, color="0.55", label="measured α")
-        tt = np.linspace(pfit.t[0], pfit.t[-1], 4000)
-        epi = res.fits.get("epicyclic")
-        if res.model == "epicyclic" and epi is not None:
-            ax.plot(
-                tt,
-                np.rad2deg(epi.model(tt).imag),
-                "-",
-                lw=1.2,
-                color="C0",
-                label="fit, two-arm model: Im ξ",
-            )
-        else:
-            ax.plot(
-                tt,
-                np.rad2deg(pfit.model(tt)),
-                "-",
-                lw=1.2,
-                color="C3",
-                label=r"fit, Eq 12: $\alpha_{max}\,e^{At}\sin(Bt+\varphi_0)+\alpha_0$",
-            )
-        for x in (pfit.window.t_start_s, pfit.window.t_end_s):
-            ax.axvline(x, color="0.3", lw=0.6, ls=":")
-        e = res.estimates
-        title = (
-            f"{res.label} ({res.model}): f = {e['frequency_hz'].value:.3f} Hz, "
-            f"A = {e['A_per_s'].value:.2f} 1/s, Cmα = {e['cm_alpha'].value:.3f}, "
-            f"Cmq+Cmα̇ = {e['cm_q'].value:.1f}"
-        )
-        if res.model == "planar" and (res.planarity or {}).get("planar_fit_adequate") is False:
-            title += "\nplanar fit INADEQUATE: the motion is not planar (use --model epicyclic)"
-        ax.set_title(title, fontsize=9)
-        ax.set_xlabel("time t [s]")
-        ax.set_ylabel("angle of attack α = pitch θ [deg]")
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7, loc="upper right")
+        draw_fit(axes[row, 0], res, rec.t_s, np.rad2deg(rec.alpha_rad))
         if polar:
             axp = axes[row, 1]
             epi = res.fits.get("epicyclic")

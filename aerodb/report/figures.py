@@ -1,9 +1,11 @@
 """The report's figures (matplotlib, Agg), one function per figure of the paper.
 
-Each function takes plain data (profiles, sweep results, attitude tables, fits)
+Each function takes plain data (profiles, sweep results)
 and returns a :class:`matplotlib.figure.Figure`; nothing here reads files.
 Axes are labelled with units; angles in degrees, positions in mm, pressures as
-p/p∞ against x/d like the paper's Figs 10–13.
+p/p∞ against x/d like the paper's Figs 10–13.  The attitude figures (Figs 16–20)
+are the stereo pipeline's own (:mod:`aerodb.stereo.attitude.plots`), the fit's
+(Fig 21) the identification's (:func:`aerodb.identify.plot.draw_fit`).
 """
 
 from __future__ import annotations
@@ -22,12 +24,8 @@ from cfd_postproc.coefficients import SweepResult  # noqa: E402
 from cfd_postproc.surface import Profile  # noqa: E402
 
 __all__ = [
-    "attitude_angles",
-    "angular_polar",
     "base_pressure",
-    "centre_position",
     "coefficients_vs_alpha",
-    "pitch_fit",
     "pressure_profiles",
 ]
 
@@ -116,59 +114,4 @@ def coefficients_vs_alpha(sweeps: Mapping[str, SweepResult], *, moment_label: st
         ax.set_ylabel(lab)
         ax.grid(True, alpha=0.3)
         ax.legend(fontsize=7)
-    return fig
-
-
-def centre_position(t_s: np.ndarray, xyz_m: np.ndarray, *, title: str) -> Figure:
-    """Centre position against time, in mm (Figs 16 and 23)."""
-    fig, ax = _fig()
-    for k, lab in enumerate("xyz"):
-        ax.plot(t_s, 1e3 * (xyz_m[:, k] - np.nanmean(xyz_m[:, k])), lw=0.8,
-                label=f"{lab} − mean")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("centre position [mm]")
-    ax.set_title(title)
-    ax.legend(fontsize=8)
-    return fig
-
-
-def attitude_angles(t_s: np.ndarray, roll_deg: np.ndarray, pitch_deg: np.ndarray,
-                    yaw_deg: np.ndarray, *, title: str) -> Figure:
-    """Euler angles against time (Figs 17, 19, 22, 24)."""
-    fig, ax = _fig()
-    ax.plot(t_s, roll_deg, lw=0.8, label="roll")
-    ax.plot(t_s, pitch_deg, lw=0.8, label="pitch")
-    ax.plot(t_s, yaw_deg, lw=0.8, label="yaw")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("angle [deg]")
-    ax.set_title(title)
-    ax.legend(fontsize=8)
-    return fig
-
-
-def angular_polar(alpha_deg: np.ndarray, beta_deg: np.ndarray, *, title: str) -> Figure:
-    """Angle of attack against sideslip (Fig 20)."""
-    fig, ax = _fig(4.8, 4.6)
-    ax.plot(beta_deg, alpha_deg, lw=0.6)
-    lim = np.nanmax(np.abs(np.concatenate([alpha_deg, beta_deg]))) * 1.1 or 1.0
-    ax.set_xlim(-lim, lim)
-    ax.set_ylim(-lim, lim)
-    ax.set_aspect("equal")
-    ax.set_xlabel("β [deg]")
-    ax.set_ylabel("α [deg]")
-    ax.set_title(title)
-    return fig
-
-
-def pitch_fit(t_s: np.ndarray, alpha_deg: np.ndarray, t_fit_s: np.ndarray,
-              alpha_fit_deg: np.ndarray, *, title: str, window_s: tuple[float, float]) -> Figure:
-    """Measured pitch angle with the fitted damped sine (Fig 21)."""
-    fig, ax = _fig()
-    ax.plot(t_s, alpha_deg, ".", ms=1.5, color="0.4", label="measured")
-    ax.plot(t_fit_s, alpha_fit_deg, "-", lw=1.2, color="C3", label="fit, Eq 12")
-    ax.axvspan(*window_s, color="C2", alpha=0.08, label="fitted window")
-    ax.set_xlabel("t [s]")
-    ax.set_ylabel("pitch angle α [deg]")
-    ax.set_title(title)
-    ax.legend(fontsize=8)
     return fig

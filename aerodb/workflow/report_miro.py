@@ -2,13 +2,19 @@
 
 from __future__ import annotations
 
+import matplotlib.pyplot as plt
 import numpy as np
 import pandas as pd
 
 from aerodb.db.io.toml_tables import read_toml
 from aerodb.errors import AerodbError
-from aerodb.report import figures
+from aerodb.identify.plot import draw_fit
 from aerodb.report.document import Report
+from aerodb.stereo.attitude.plots import (
+    plot_angular_polar,
+    plot_centre_position,
+    plot_euler_angles,
+)
 from aerodb.workflow.miro import MiroResult
 from aerodb.workflow.studycase import StudyCase
 
@@ -111,27 +117,18 @@ def add_miro_sections(report: Report, case: StudyCase, miro: MiroResult) -> None
         report.paragraph(
             f"{len(tab)} frames, {int(np.isfinite(tab['pitch_deg']).sum())} with an attitude; "
             f"attitude table {t.attitude_path.name}; markers: {t.test.markers}.", note=True)
-        report.figure(figures.centre_position(tt, tab[["x_m", "y_m", "z_m"]].to_numpy(),
-                                              title=f"Centre position, test {t.test.name}"),
+        # the attitude figures are the stereo pipeline's own (aerodb.stereo.attitude.plots)
+        report.figure(plot_centre_position(tab, relative=True,
+                                           title=f"Centre position, test {t.test.name}"),
                       f"centre_{name}", f"Centre of rotation against time, test "
                                         f"{t.test.name} (paper Figs 16, 23)")
-        report.figure(figures.attitude_angles(tt, tab["roll_deg"].to_numpy(),
-                                              tab["pitch_deg"].to_numpy(),
-                                              tab["yaw_deg"].to_numpy(),
-                                              title=f"Euler angles, test {t.test.name}"),
+        report.figure(plot_euler_angles(tab, title=f"Euler angles, test {t.test.name}"),
                       f"euler_{name}", f"Euler angles against time, test {t.test.name} "
                                        "(paper Figs 17, 19, 22, 24)")
-        report.figure(figures.angular_polar(tab["alpha_deg"].to_numpy(),
-                                            tab["beta_deg"].to_numpy(),
-                                            title=f"Angular polar, test {t.test.name}"),
+        report.figure(plot_angular_polar(tab, title=f"Angular polar, test {t.test.name}"),
                       f"polar_{name}", f"Angular polar, test {t.test.name} (paper Fig 20)")
-        fit = t.identification.fits.get("planar")
-        if fit is not None:
-            grid = np.linspace(fit.window.t_start_s, fit.window.t_end_s, 1500)
-            report.figure(
-                figures.pitch_fit(tt, tab["alpha_deg"].to_numpy(), grid,
-                                  np.degrees(fit.model(grid)),
-                                  title=f"Pitch angle and Eq 12 fit, test {t.test.name}",
-                                  window_s=(fit.window.t_start_s, fit.window.t_end_s)),
-                f"pitch_fit_{name}", f"Pitch angle with the fitted damped sine, test "
-                                     f"{t.test.name} (paper Fig 21)")
+        if t.identification.fits.get("planar") is not None:
+            fig, ax = plt.subplots(figsize=(7.0, 4.2), dpi=110, layout="constrained")
+            draw_fit(ax, t.identification, tt, tab["alpha_deg"].to_numpy())
+            report.figure(fig, f"pitch_fit_{name}", f"Pitch angle with the fitted damped sine, "
+                                                    f"test {t.test.name} (paper Fig 21)")

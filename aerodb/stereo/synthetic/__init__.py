@@ -11,6 +11,7 @@ from aerodb._lazy import attach
 __getattr__, __dir__, __all__ = attach(
     __name__,
     {
+        "target": ["render_target_recipe"],
         "raytrace": [
             "BodyOfRevolution",
             "Markers",

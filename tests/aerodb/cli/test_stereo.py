@@ -6,7 +6,9 @@ import pytest
 from click.testing import CliRunner
 
 from aerodb.cli import cli
+from aerodb.stereo.attitude.table import read_attitude
 from aerodb.stereo.calibration.calibfile import load_calibration
+from aerodb.stereo.recordings import open_recording
 
 RECIPE = """seed = 3
 [rig]
@@ -223,11 +225,14 @@ def test_help_has_example(cmd):
     assert r.exit_code == 0 and "Example" in r.output
 
 
-def test_synth_recording(tmp_path):
+def test_synth_recording_renders_the_recipe_format_and_track_reads_it(tmp_path):
+    """`synth recording` takes the recipe of case.toml's [synthetic] table and writes what
+    `track` reads; tracking the render gives back the renderer's truth (closure)."""
     (tmp_path / "rec.toml").write_text(
-        "[rig]\nimage_size = [64, 64]\npixel_pitch = 320e-6\n[sensor]\nbits = 8\nsupersample = 2\n"
-        "[motion]\nframes = 2\n[markers]\nper_ring = 4\n"
+        "[synthetic]\nduration_s = 0.01\nfps = 2000.0\nmarkers = 'secchi'\nseed = 4\n"
+        "t_perturbation_s = 0.0\nphase_deg = 30.0\n"
     )
+    rec = tmp_path / "rec"
     r = CliRunner().invoke(
         cli,
         [
@@ -236,16 +241,48 @@ def test_synth_recording(tmp_path):
             "recording",
             str(tmp_path / "rec.toml"),
             "--out",
-            str(tmp_path / "rec"),
+            str(rec),
             "--workers",
             "1",
+            "--json",
         ],
     )
     assert r.exit_code == 0, r.output
-    import tifffile
+    written = json.loads(r.output.strip().splitlines()[-1])
+    assert written["frames"] == 20 and written["fps"] == 2000.0
+    assert len(open_recording(rec / "cam1.cihx")) == 20
+    att = tmp_path / "att.csv"
+    r = CliRunner().invoke(
+        cli,
+        [
+            "stereo",
+            "track",
+            "--calib",
+            str(rec / "calibration.json"),
+            "--layout",
+            str(rec / "markers.toml"),
+            "--cam1",
+            str(rec / "cam1.cihx"),
+            "--cam2",
+            str(rec / "cam2.cihx"),
+            "--workers",
+            "1",
+            "--out",
+            str(att),
+        ],
+    )
+    assert r.exit_code == 0, r.output
+    got, truth = read_attitude(att), read_attitude(rec / "truth.parquet")
+    ok = got["flags"].to_numpy() < 4
+    assert ok.sum() >= 18
+    err = np.abs(got["pitch_deg"].to_numpy()[ok] - truth["pitch_deg"].to_numpy()[ok])
+    assert err.max() < 0.02  # degrees: the tracking accuracy of the README's table
 
-    frames = tifffile.imread(tmp_path / "rec" / "camera1.tif")
-    assert frames.shape == (2, 64, 64)
-    with (tmp_path / "rec" / "markers_truth.csv").open() as fh:
-        rows = list(csv.DictReader(fh))
-    assert len(rows) == 2 * 12 * 2 and {"u", "v", "visible"} <= set(rows[0])
+
+def test_synth_recording_refuses_the_old_schema(tmp_path):
+    (tmp_path / "old.toml").write_text("[motion]\nframes = 2\ndecay_per_s = 10.0\n")
+    r = CliRunner().invoke(
+        cli,
+        ["stereo", "synth", "recording", str(tmp_path / "old.toml"), "--out", str(tmp_path / "o")],
+    )
+    assert r.exit_code == 1 and "unknown key 'motion'" in r.output

@@ -7,10 +7,16 @@ mesh.  VTK does not form p·n, so its route to the force is: point data to cell
 data (the exact triangle mean), cell normals, p·n as a cell vector, integrate.
 Both the whole VTK route and ``integrate_data`` alone are timed.
 
-Goal (issue #2): ours <= 0.5x the time of integrate_data.
+The orientation check (:func:`cfd_postproc.orientation.check_orientation`,
+which ``integrate_pressure`` and the CLI run by default) is also timed alone,
+per million triangles.
+
+Goals: ours <= 0.5x the time of integrate_data (issue #2); the orientation
+check <= 0.1 s per million triangles, and the default path (check included)
+<= 0.5x VTK's whole route (issue #20).
 
 Run: ``python bench/bench_integrate.py [--triangles N] [--repeat K]``.
-Prints medians over K runs and the ratios.
+Prints medians over K runs (default 5) and the ratios.
 """
 
 from __future__ import annotations
@@ -24,6 +30,7 @@ import numpy as np
 import pyvista as pv
 
 from cfd_postproc.integrate import integrate_pressure
+from cfd_postproc.orientation import check_orientation
 from cfd_postproc.surface import Surface
 
 
@@ -68,6 +75,8 @@ def main() -> None:
                                args.repeat)
     t_ours_chk, _ = _median_time(lambda: integrate_pressure(replace(surface), check=True),
                                  args.repeat)
+    t_check, rep = _median_time(lambda: check_orientation(replace(surface)), args.repeat)
+    assert rep.ok and rep.closed
 
     def vtk_prepare():
         cell = vtk_mesh.point_data_to_cell_data(pass_point_data=False)
@@ -89,11 +98,16 @@ def main() -> None:
 
     print(f"ours, integrate_pressure (no orientation check)   {t_ours:8.3f} s")
     print(f"ours, integrate_pressure (with orientation check) {t_ours_chk:8.3f} s")
+    per_m = t_check / (surface.n_faces / 1e6)
+    print(f"ours, check_orientation alone                     {t_check:8.3f} s"
+          f"  = {per_m:.3f} s per million triangles (goal <= 0.1)")
     print(f"VTK integrate_data alone                          {t_int:8.3f} s")
     print(f"VTK whole route (cell data, normals, p·n, integrate) {t_prep + t_int:8.3f} s")
     print(f"ratio ours / VTK integrate_data            {t_ours / t_int:6.2f}   (goal <= 0.5)")
     print(f"ratio ours+check / VTK integrate_data      {t_ours_chk / t_int:6.2f}")
     print(f"ratio ours / VTK whole route               {t_ours / (t_prep + t_int):6.2f}")
+    print(f"ratio ours+check / VTK whole route         {t_ours_chk / (t_prep + t_int):6.2f}"
+          "   (goal <= 0.5)")
     print(f"force agreement (VTK float32 normals): max relative difference {rel:.1e}")
 
 

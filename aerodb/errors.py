@@ -11,7 +11,12 @@ subclasses under its own heading)::
     AerodbError
     ├── InputFileError (ValueError)         a file that does not parse (file, line)
     ├── ConfigError (ValueError)            a TOML/JSON key missing, unknown or ill-typed
+    ├── ArgumentError (ValueError)          a function argument outside its domain
+    │   └── ArgumentTypeError (TypeError)     an argument of the wrong type
+    ├── UnknownNameError (KeyError)         a marker, camera, face or figure name not there
     ├── StereoError                          stereo pipeline
+    │   ├── CameraModelError (ValueError)     camera parameters that make no camera
+    │   ├── SyntheticRigError (ValueError)    renderer inputs that cannot be rendered
     │   ├── CalibrationError (RuntimeError)
     │   │   ├── CornerDetectionError          a face or board whose corners are not found
     │   │   ├── PicksError (ValueError)       picks outside the image / not matching the target
@@ -51,7 +56,10 @@ from os import PathLike
 
 __all__ = [
     "AerodbError",
+    "ArgumentError",
+    "ArgumentTypeError",
     "CalibrationError",
+    "CameraModelError",
     "CalibrationConvergenceError",
     "CheckDataError",
     "ConcurrentWriteError",
@@ -78,10 +86,12 @@ __all__ = [
     "RevertConflictError",
     "SchemaError",
     "StereoError",
+    "SyntheticRigError",
     "TagError",
     "TrackingError",
     "TriangulationError",
     "TruncatedRecordingError",
+    "UnknownNameError",
     "UnknownRefError",
     "VocabularyError",
     "WorkflowError",
@@ -139,9 +149,36 @@ class ConfigError(AerodbError, ValueError):
     """A configuration file (TOML/JSON) with a missing, unknown or ill-typed key."""
 
 
+class ArgumentError(AerodbError, ValueError):
+    """A function argument outside its domain (shape, range, value); the message names it."""
+
+
+class ArgumentTypeError(ArgumentError, TypeError):
+    """A function argument of the wrong type (e.g. an index that is not an integer)."""
+
+
+class UnknownNameError(AerodbError, KeyError):
+    """A name (marker, camera, face, figure) that is not in the collection asked.
+
+    The message lists the names there are.  ``str()`` gives the message itself,
+    not the quoted ``repr`` that :class:`KeyError` would give.
+    """
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
+
+
 # --------------------------------------------------------------------- stereo
 class StereoError(AerodbError):
     """Base class of the stereo pipeline's errors."""
+
+
+class CameraModelError(StereoError, ValueError):
+    """Camera parameters that do not make a camera (shapes, a non-rotation, a bad distortion)."""
+
+
+class SyntheticRigError(StereoError, ValueError):
+    """Inputs of the synthetic renderers (body, markers, sensor, scene) that cannot be rendered."""
 
 
 class CalibrationError(StereoError, RuntimeError):

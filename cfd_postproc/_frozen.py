@@ -8,6 +8,8 @@ from __future__ import annotations
 
 from typing import Any, NoReturn
 
+from cfd_postproc.errors import InvalidArgumentTypeError
+
 __all__ = ["FrozenDict"]
 
 
@@ -18,7 +20,7 @@ class FrozenDict(dict):
 
     def _readonly(self, *args: Any, **kwargs: Any) -> NoReturn:
         msg = "this mapping is read-only"
-        raise TypeError(msg)
+        raise InvalidArgumentTypeError(msg)
 
     __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = _readonly  # type: ignore[assignment]
     __ior__ = _readonly  # type: ignore[assignment]

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from .errors import ProfileError
+from .errors import ProfileError, UnknownConfigurationError
 from .surface import Profile
 
 __all__ = [
@@ -225,7 +225,7 @@ def compare_configurations(
     """
     if baseline not in values:
         msg = f"baseline configuration {baseline!r} not among {sorted(values)}"
-        raise KeyError(msg)
+        raise UnknownConfigurationError(msg)
     rows = {}
     for label, key, unit in _ROWS:
         row: dict[str, float | str] = {"unit": unit}

@@ -39,7 +39,7 @@ from dataclasses import dataclass, field
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from .errors import InsufficientDataError, ReferenceValueError
+from .errors import InsufficientDataError, InvalidArgumentError, ReferenceValueError
 from .integrate import Loads
 
 __all__ = [
@@ -485,7 +485,7 @@ def fit_sweep(
     a = np.asarray(alpha_rad, dtype=float).reshape(-1)
     if a.size != len(coefficients):
         msg = f"{a.size} angles but {len(coefficients)} sets of coefficients"
-        raise ValueError(msg)
+        raise InvalidArgumentError(msg)
     if a.size < 2:
         msg = f"an alpha sweep needs at least 2 angles, got {a.size}"
         raise InsufficientDataError(msg)

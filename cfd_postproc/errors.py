@@ -196,9 +196,21 @@ class CaseFileError(CfdPostprocError, ValueError):
 
 
 class InvalidArgumentError(CfdPostprocError, ValueError):
-    """An argument given to a reader that is not valid (a time that is not there, a
-    non-positive density, an unknown case type).
+    """An argument that is not valid: given to a reader (a time that is not there, a
+    non-positive density, an unknown case type) or to a constructor (arrays of the wrong
+    shape, connectivity that points past the points).
     """
+
+
+class InvalidArgumentTypeError(InvalidArgumentError, TypeError):
+    """An argument of the wrong type (or a write to a read-only mapping)."""
+
+
+class UnknownConfigurationError(CfdPostprocError, KeyError):
+    """A configuration (variant) name that the study does not have."""
+
+    def __str__(self) -> str:
+        return str(self.args[0]) if self.args else ""
 
 
 class OpenSurfaceWarning(UserWarning):

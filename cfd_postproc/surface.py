@@ -34,6 +34,8 @@ from numpy.typing import ArrayLike, NDArray
 from ._frozen import FrozenDict
 from .errors import (
     InsufficientDataError,
+    InvalidArgumentError,
+    InvalidArgumentTypeError,
     MissingConnectivityError,
     NonFiniteDataError,
     ProfileError,
@@ -100,7 +102,7 @@ def _float_array(name: str, value: ArrayLike, shape_tail: tuple[int, ...], where
     if arr.ndim != 1 + len(shape_tail) or arr.shape[1:] != shape_tail:
         want = "(n" + "".join(f", {s}" for s in shape_tail) + ")"
         msg = f"{where}: {name} must have shape {want}, got {arr.shape}"
-        raise ValueError(msg)
+        raise InvalidArgumentError(msg)
     return arr
 
 
@@ -283,13 +285,13 @@ class Surface:
         sizes = np.diff(offsets)
         if offsets[0] != 0 or offsets[-1] != len(conn) or (sizes < 3).any():
             msg = f"{where}: bad polygon connectivity (every face needs >= 3 points)"
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         if conn.size and (conn.min() < 0 or conn.max() >= len(pts)):
             msg = (
                 f"{where}: face connectivity refers to point {int(conn.max())} "
                 f"but there are only {len(pts)} points"
             )
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         centres, areas = polygon_centres_and_areas(pts, offsets, conn)
         return cls._build(
             centres,
@@ -332,7 +334,7 @@ class Surface:
         areas = _float_array("face_areas", face_areas, (3,), where)
         if len(centres) != len(areas):
             msg = f"{where}: {len(centres)} face centres but {len(areas)} area vectors"
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         if len(centres) < 1:
             msg = f"{where}: the surface has no faces"
             raise InsufficientDataError(msg)
@@ -373,13 +375,13 @@ class Surface:
         n_faces = len(centres)
         if location not in ("cell", "point"):
             msg = f"{where}: pressure_location must be 'cell' or 'point', got {location!r}"
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         if kind not in ("absolute", "gauge"):
             msg = (
                 f"{where}: pressure_kind must be 'absolute' or 'gauge', got {kind!r} "
                 "(convert kinematic pressure p/rho to Pa with rho_inf first)"
             )
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         p = np.ascontiguousarray(pressure, dtype=np.float64).reshape(-1)
         n_expected = n_faces if location == "cell" else (0 if points is None else len(points))
         if location == "point" and points is None:
@@ -390,7 +392,7 @@ class Surface:
                 f"{where}: {p.size} pressure values for {n_expected} "
                 f"{'faces' if location == 'cell' else 'points'}"
             )
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         names = tuple(str(n) for n in patch_names)
         if patch_ids is None:
             pid = np.zeros(n_faces, dtype=np.int32)
@@ -398,19 +400,19 @@ class Surface:
             pid = np.ascontiguousarray(patch_ids, dtype=np.int32).reshape(-1)
             if pid.size != n_faces:
                 msg = f"{where}: {pid.size} patch ids for {n_faces} faces"
-                raise ValueError(msg)
+                raise InvalidArgumentError(msg)
         if pid.size and (pid.min() < 0 or pid.max() >= len(names)):
             msg = f"{where}: patch id {int(pid.max())} but only {len(names)} patch names"
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         if len(set(names)) != len(names):
             msg = f"{where}: duplicate patch names {names}"
-            raise ValueError(msg)
+            raise InvalidArgumentError(msg)
         shear = None
         if wall_shear is not None:
             shear = _float_array("wall_shear", wall_shear, (3,), where)
             if len(shear) != n_faces:
                 msg = f"{where}: {len(shear)} wall-shear vectors for {n_faces} faces"
-                raise ValueError(msg)
+                raise InvalidArgumentError(msg)
             _check_finite("wall_shear", shear, where)
         _check_finite("pressure", p, where)
         _check_finite("face area vectors", areas, where)
@@ -654,7 +656,7 @@ class Profile:
             object.__setattr__(self, "radius", r)
         if not isinstance(self.source, SourceInfo):
             msg = f"{where}: source must be a SourceInfo"
-            raise TypeError(msg)
+            raise InvalidArgumentTypeError(msg)
 
     @property
     def n(self) -> int:

@@ -456,14 +456,15 @@ def synth_recording_cmd(recipe, out, workers, as_json) -> None:
 def _frame_range(value: str | None) -> tuple[int | None, int | None] | None:
     if value is None:
         return None
+    bad = click.BadParameter(f"{value!r}: expected A:B (pair frames A <= f < B)")
     parts = value.split(":")
+    if len(parts) != 2:
+        raise bad
     try:
-        if len(parts) != 2:
-            raise ValueError
         a = int(parts[0]) if parts[0].strip() else None
         b = int(parts[1]) if parts[1].strip() else None
     except ValueError:
-        raise click.BadParameter(f"{value!r}: expected A:B (pair frames A <= f < B)") from None
+        raise bad from None
     return a, b
 
 

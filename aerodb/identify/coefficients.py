@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass
 
-from aerodb.errors import ConfigError
+from aerodb.errors import ConfigError, IdentificationError
 from cfd_postproc.flow import FreeStream
 
 __all__ = [
@@ -150,5 +150,5 @@ def b_from_cm_alpha(
     b_sq = omega0_sq - (a_per_s**2 if exact else 0.0)
     if b_sq <= 0.0:
         msg = f"Cmα = {cm_alpha!r} gives no oscillation (B² = {b_sq:.4g} rad²/s²)"
-        raise ValueError(msg)
+        raise IdentificationError(msg)
     return math.sqrt(b_sq)

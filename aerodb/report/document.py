@@ -25,6 +25,8 @@ import matplotlib.pyplot as plt
 import pandas as pd
 from matplotlib.figure import Figure
 
+from aerodb.errors import ArgumentError
+
 __all__ = ["Report"]
 
 _CSS = """
@@ -97,7 +99,7 @@ class Report:
         """Add a figure saved as ``figures/<name>.png|svg``; the figure is closed after writing."""
         if name in self._names:
             msg = f"duplicate figure name {name!r}"
-            raise ValueError(msg)
+            raise ArgumentError(msg)
         self._names.add(name)
         self.items.append(_Item("figure", fig, {"name": name, "caption": caption}))
 

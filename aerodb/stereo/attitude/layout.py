@@ -56,7 +56,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from aerodb.errors import ConfigError, LayoutError
+from aerodb.errors import ConfigError, LayoutError, UnknownNameError
 
 __all__ = [
     "MARKER_KINDS",
@@ -210,21 +210,21 @@ class MarkerLayout:
         try:
             return self.ids.index(str(marker_id))
         except ValueError:
-            raise KeyError(
+            raise UnknownNameError(
                 f"no marker {marker_id!r} in the layout (ids: {', '.join(self.ids)})"
             ) from None
 
     def visible(self, camera: str) -> NDArray:
         """(N,) bool: the markers camera ``camera`` sees."""
         if camera not in self.cameras:
-            raise KeyError(f"no camera {camera!r} in the layout (cameras: {list(self.cameras)})")
+            raise UnknownNameError(f"no camera {camera!r} in the layout (cameras: {list(self.cameras)})")
         assert self.visibility is not None
         return self.visibility[:, self.cameras.index(camera)].copy()
 
     def kind_mask(self, kind: MarkerKind) -> NDArray:
         """(N,) bool: the markers of kind ``kind``."""
         if kind not in MARKER_KINDS:
-            raise ValueError(f"kind must be one of {MARKER_KINDS}, got {kind!r}")
+            raise LayoutError(f"kind must be one of {MARKER_KINDS}, got {kind!r}")
         return np.array([k == kind for k in self.kinds], dtype=bool)
 
     def subset(self, ids: Sequence[str | int]) -> MarkerLayout:
@@ -541,10 +541,10 @@ def revolution_layout(
     """
     x = np.atleast_1d(np.asarray(stations_m, dtype=float))
     if x.ndim != 1 or x.size == 0:
-        raise ValueError(f"stations_m must be a non-empty 1-D array, got shape {x.shape}")
+        raise LayoutError(f"stations_m must be a non-empty 1-D array, got shape {x.shape}")
     r = np.broadcast_to(np.asarray(radii_m, dtype=float), x.shape)
     if np.any(r <= 0):
-        raise ValueError(f"radii_m must be positive [m], got {radii_m!r}")
+        raise LayoutError(f"radii_m must be positive [m], got {radii_m!r}")
     rolls = (
         [roll_deg] if isinstance(roll_deg, (int, float, np.number)) else list(roll_deg)  # type: ignore[arg-type]
     )
@@ -553,7 +553,7 @@ def revolution_layout(
     else:
         per_station = [np.atleast_1d(np.asarray(a, dtype=float)) for a in rolls]
     if len(per_station) != x.size:
-        raise ValueError(f"roll_deg gives {len(per_station)} lists of angles for {x.size} stations")
+        raise LayoutError(f"roll_deg gives {len(per_station)} lists of angles for {x.size} stations")
     ids, xyz, normals = [], [], []
     for s, (xs, rs, phis) in enumerate(zip(x, r, per_station, strict=True)):
         for k, phi_deg in enumerate(phis):
@@ -570,7 +570,7 @@ def revolution_layout(
     else:
         unknown = sorted(set(camera_directions) - set(cams))
         if unknown:
-            raise ValueError(f"camera_directions names unknown camera {unknown[0]!r}")
+            raise LayoutError(f"camera_directions names unknown camera {unknown[0]!r}")
         cos_max = math.cos(math.radians(max_view_angle_deg))
         vis = np.ones((len(ids), len(cams)), dtype=bool)
         for c, cam in enumerate(cams):

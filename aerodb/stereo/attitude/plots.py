@@ -28,6 +28,7 @@ from matplotlib.axes import Axes
 from matplotlib.figure import Figure
 from numpy.typing import ArrayLike
 
+from aerodb.errors import ArgumentError
 from aerodb.stereo.attitude.pose import angular_polar
 from aerodb.stereo.attitude.table import check_attitude_table
 
@@ -232,7 +233,7 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], *, dpi: int = 150) ->
     """
     p = Path(path)
     if p.suffix.lower() not in FIGURE_FORMATS:
-        raise ValueError(
+        raise ArgumentError(
             f"{p}: figure format {p.suffix or '(none)'!r} is not supported; "
             f"use {' or '.join(FIGURE_FORMATS)}"
         )

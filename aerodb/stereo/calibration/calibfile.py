@@ -37,7 +37,7 @@ from typing import Any
 
 import numpy as np
 
-from aerodb.errors import ConfigError, InputFileError
+from aerodb.errors import ConfigError, InputFileError, UnknownNameError
 from aerodb.stereo.geometry.camera import Camera
 
 __all__ = [
@@ -85,12 +85,12 @@ class Calibration:
         n = len(self.cameras)
         if n == 0:
             msg = "a calibration needs at least one camera"
-            raise ValueError(msg)
+            raise ConfigError(msg)
         rms = tuple(self.rms_px) or (None,) * n
         sig = tuple(self.sigma) or ({},) * n
         if len(rms) != n or len(sig) != n:
             msg = "rms_px and sigma must have one entry per camera"
-            raise ValueError(msg)
+            raise ConfigError(msg)
         object.__setattr__(self, "cameras", tuple(self.cameras))
         object.__setattr__(self, "rms_px", rms)
         object.__setattr__(self, "sigma", sig)
@@ -101,7 +101,7 @@ class Calibration:
             if cam.name == name:
                 return cam
         msg = f"no camera {name!r}; cameras are {[c.name for c in self.cameras]}"
-        raise KeyError(msg)
+        raise UnknownNameError(msg)
 
     @property
     def baseline(self) -> float:

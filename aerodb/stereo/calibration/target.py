@@ -51,7 +51,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from aerodb.errors import ConfigError, InputFileError
+from aerodb.errors import ConfigError, InputFileError, UnknownNameError
 
 __all__ = [
     "Face",
@@ -144,7 +144,7 @@ class Target:
             if f.name == name:
                 return f
         msg = f"target {self.name!r} has no face {name!r}; faces are {[f.name for f in self.faces]}"
-        raise KeyError(msg)
+        raise UnknownNameError(msg)
 
     def points(self) -> NDArray:
         """All inner corners (M, 3) [m], face after face."""
@@ -300,7 +300,7 @@ def target_to_toml(target: Target) -> str:
     sq = {f.square for f in target.faces}
     if len(sq) != 1:
         msg = "target_to_toml: all faces must share one square size"
-        raise ValueError(msg)
+        raise ConfigError(msg)
     lines = [f'name = "{target.name}"', 'length_unit = "m"', f"square = {_fmt(sq.pop())}", ""]
     for f in target.faces:
         lines += [

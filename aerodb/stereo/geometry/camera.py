@@ -38,6 +38,7 @@ from typing import Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from aerodb.errors import CameraModelError
 from aerodb.stereo.geometry.rotations import euler_to_matrix, matrix_to_euler
 
 __all__ = [
@@ -76,7 +77,7 @@ def distortion_mask(model: DistortionModel) -> NDArray[np.bool_]:
     }
     if model not in masks:
         msg = f"Bad distortion model {model!r}: expected one of 'none', 'radial', 'full'."
-        raise ValueError(msg)
+        raise CameraModelError(msg)
     return np.array(masks[model])
 
 
@@ -167,7 +168,7 @@ def _as_points(points: ArrayLike, name: str, dim: int) -> NDArray:
     arr = np.asarray(points, dtype=float)
     if arr.ndim < 1 or arr.shape[-1] != dim:
         msg = f"`{name}` must have shape (..., {dim}), got {arr.shape}."
-        raise ValueError(msg)
+        raise CameraModelError(msg)
     return arr
 
 
@@ -213,23 +214,23 @@ class Camera:
         d = np.asarray(self.dist, dtype=float).ravel()
         if d.size > 5:
             msg = f"camera {self.name!r}: at most 5 distortion coefficients, got {d.size}."
-            raise ValueError(msg)
+            raise CameraModelError(msg)
         dist[: d.size] = d
         if not (np.all(np.isfinite(R)) and np.all(np.isfinite(t)) and np.all(np.isfinite(dist))):
             msg = f"camera {self.name!r}: R, t and dist must be finite."
-            raise ValueError(msg)
+            raise CameraModelError(msg)
         if not np.allclose(R @ R.T, np.eye(3), atol=1e-6) or np.linalg.det(R) < 0:
             msg = f"camera {self.name!r}: R is not a proper rotation matrix (R·Rᵀ ≠ I or det < 0)."
-            raise ValueError(msg)
+            raise CameraModelError(msg)
         for key in ("alpha_u", "alpha_v", "u0", "v0", "skew"):
             val = float(getattr(self, key))
             if not np.isfinite(val):
                 msg = f"camera {self.name!r}: {key} must be finite, got {val}."
-                raise ValueError(msg)
+                raise CameraModelError(msg)
             object.__setattr__(self, key, val)
         if self.alpha_u <= 0 or self.alpha_v <= 0:
             msg = f"camera {self.name!r}: alpha_u and alpha_v must be > 0."
-            raise ValueError(msg)
+            raise CameraModelError(msg)
         w, h = (int(v) for v in self.image_size)
         object.__setattr__(self, "image_size", (w, h))
         for arr in (R, t, dist):
@@ -251,7 +252,7 @@ class Camera:
         K = np.asarray(K, dtype=float)
         if K.shape != (3, 3) or not np.allclose(K[2], [0, 0, 1]) or K[1, 0] != 0:
             msg = f"K must be upper triangular 3×3 with last row (0, 0, 1), got {K.tolist()}."
-            raise ValueError(msg)
+            raise CameraModelError(msg)
         return cls(
             alpha_u=K[0, 0],
             alpha_v=K[1, 1],
@@ -287,7 +288,7 @@ class Camera:
         x = np.cross(z, np.asarray(up, dtype=float))
         if np.linalg.norm(x) < 1e-9:
             msg = "look_at: `up` is parallel to the viewing direction."
-            raise ValueError(msg)
+            raise CameraModelError(msg)
         x /= np.linalg.norm(x)
         y = np.cross(z, x)
         R = np.stack([x, y, z])

@@ -28,6 +28,8 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
+from aerodb.errors import ArgumentError
+
 __all__ = [
     "apply_homography",
     "as_image",
@@ -48,7 +50,7 @@ def as_image(image: ArrayLike) -> NDArray:
         img = img[..., :3] @ np.array([0.299, 0.587, 0.114])
     if img.ndim != 2 or img.size == 0:
         msg = f"`image` must be a 2-D grey image, got shape {img.shape}"
-        raise ValueError(msg)
+        raise ArgumentError(msg)
     img = img.astype(float)
     lo, hi = float(img.min()), float(img.max())
     return (img - lo) / (hi - lo) if hi > lo else np.zeros_like(img)
@@ -286,7 +288,7 @@ def homography(src: ArrayLike, dst: ArrayLike) -> NDArray:
     dst = np.asarray(dst, float)
     if len(src) < 4 or src.shape != dst.shape:
         msg = f"a homography needs ≥ 4 point pairs of equal shape, got {src.shape} and {dst.shape}"
-        raise ValueError(msg)
+        raise ArgumentError(msg)
 
     def norm(p: NDArray) -> NDArray:
         c = p.mean(axis=0)

@@ -54,7 +54,13 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
-from aerodb.errors import FrameIndexError, RecordingError, RecordingMismatchError
+from aerodb.errors import (
+    ArgumentError,
+    ArgumentTypeError,
+    FrameIndexError,
+    RecordingError,
+    RecordingMismatchError,
+)
 
 __all__ = [
     "Recording",
@@ -262,7 +268,7 @@ class Recording(ABC):
             return out
         if isinstance(key, (int, np.integer)):
             return self.frame(int(key))
-        raise TypeError(f"recording indices must be int or slice, not {type(key).__name__}")
+        raise ArgumentTypeError(f"recording indices must be int or slice, not {type(key).__name__}")
 
     def __iter__(self) -> Iterator[NDArray]:
         for _, block in self.chunks(64):
@@ -288,7 +294,7 @@ class Recording(ABC):
             The frames ``first … first + n − 1``.
         """
         if int(size) < 1:
-            raise ValueError(f"chunk size must be >= 1, got {size!r}")
+            raise ArgumentError(f"chunk size must be >= 1, got {size!r}")
         a, b = self._check_range(start, len(self) if stop is None else stop)
         for first in range(a, b, int(size)):
             yield first, self._read(first, min(first + int(size), b))
@@ -356,7 +362,7 @@ class Recording(ABC):
         try:
             i = int(index)
         except (TypeError, ValueError):
-            raise TypeError(f"frame index must be an integer, got {index!r}") from None
+            raise ArgumentTypeError(f"frame index must be an integer, got {index!r}") from None
         if i < 0:
             i += n
         if not 0 <= i < n:
@@ -528,7 +534,7 @@ class RecordingPair:
             The frames of camera 1 and camera 2.
         """
         if int(size) < 1:
-            raise ValueError(f"chunk size must be >= 1, got {size!r}")
+            raise ArgumentError(f"chunk size must be >= 1, got {size!r}")
         a, b = self._check_range(start, self._n if stop is None else stop)
         for first in range(a, b, int(size)):
             f1, f2 = self.frames(first, min(first + int(size), b))

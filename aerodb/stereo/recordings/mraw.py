@@ -59,7 +59,12 @@ from xml.sax.saxutils import escape
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
-from aerodb.errors import RecordingError, RecordingHeaderError, TruncatedRecordingError
+from aerodb.errors import (
+    ArgumentError,
+    RecordingError,
+    RecordingHeaderError,
+    TruncatedRecordingError,
+)
 from aerodb.stereo.recordings.base import Recording, RecordingInfo
 
 __all__ = [
@@ -508,7 +513,7 @@ def unpack_12bit(packed: ArrayLike, shape: tuple[int, ...] | None = None) -> NDA
     """
     raw = np.ascontiguousarray(packed, dtype=np.uint8).reshape(-1)
     if raw.size % 3:
-        raise ValueError(f"12-bit packed data must be a multiple of 3 bytes, got {raw.size}")
+        raise ArgumentError(f"12-bit packed data must be a multiple of 3 bytes, got {raw.size}")
     m = raw.size // 3
     out = np.empty(2 * m, dtype=np.uint16)
     if m:
@@ -541,9 +546,9 @@ def pack_12bit(pixels: ArrayLike) -> NDArray[np.uint8]:
     """
     p = np.asarray(pixels)
     if p.size % 2:
-        raise ValueError(f"12-bit packing needs an even number of pixels, got {p.size}")
+        raise ArgumentError(f"12-bit packing needs an even number of pixels, got {p.size}")
     if p.size and (p.min() < 0 or p.max() > 4095):
-        raise ValueError(f"12-bit pixels must be in 0 … 4095, got {p.min()} … {p.max()}")
+        raise ArgumentError(f"12-bit pixels must be in 0 … 4095, got {p.min()} … {p.max()}")
     q = p.reshape(-1, 2).astype(np.uint16)
     out = np.empty((q.shape[0], 3), dtype=np.uint8)
     out[:, 0] = q[:, 0] >> 4

@@ -43,6 +43,7 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 
+from aerodb.errors import SyntheticRigError
 from aerodb.stereo.calibration.target import Target
 from aerodb.stereo.geometry.camera import Camera
 
@@ -94,10 +95,10 @@ class Sensor:
     def __post_init__(self) -> None:
         if self.bits not in (8, 12, 16):
             msg = f"Sensor.bits must be 8, 12 or 16, got {self.bits!r}"
-            raise ValueError(msg)
+            raise SyntheticRigError(msg)
         if self.supersample < 1:
             msg = "Sensor.supersample must be ≥ 1"
-            raise ValueError(msg)
+            raise SyntheticRigError(msg)
 
     def expose(self, radiance: NDArray, rng: np.random.Generator) -> NDArray:
         """Blur, add noise and quantise a reflectance image in [0, 1]."""
@@ -317,7 +318,7 @@ class BodyOfRevolution:
             or np.any(r < 0)
         ):
             msg = "BodyOfRevolution: x must increase, r ≥ 0, same length ≥ 2"
-            raise ValueError(msg)
+            raise SyntheticRigError(msg)
         object.__setattr__(self, "x", x)
         object.__setattr__(self, "r", r)
 
@@ -395,7 +396,7 @@ class BodyOfRevolution:
         rho = np.hypot(p[:, 1], p[:, 2])
         if np.any(rho <= 0):
             msg = "marker positions must be off the body axis (radial direction undefined)"
-            raise ValueError(msg)
+            raise SyntheticRigError(msg)
         er = np.stack([np.zeros(len(p)), p[:, 1] / rho, p[:, 2] / rho], axis=1)
         rs = self.radius(p[:, 0])
         c = np.c_[p[:, 0], np.zeros(len(p)), np.zeros(len(p))] + rs[:, None] * er
@@ -430,11 +431,11 @@ class Markers:
         p = np.atleast_2d(np.asarray(self.positions, float))
         if p.ndim != 2 or p.shape[1] != 3:
             msg = f"Markers.positions must be (N, 3), got {p.shape}"
-            raise ValueError(msg)
+            raise SyntheticRigError(msg)
         kinds = tuple(self.kinds) if not isinstance(self.kinds, str) else (self.kinds,) * len(p)
         if len(kinds) != len(p) or not set(kinds) <= {"dot", "secchi"}:
             msg = "Markers.kinds: one of 'dot'/'secchi' per marker"
-            raise ValueError(msg)
+            raise SyntheticRigError(msg)
         object.__setattr__(self, "positions", p)
         object.__setattr__(self, "kinds", kinds)
         object.__setattr__(

@@ -58,6 +58,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy.spatial import ConvexHull
 from scipy.special import ndtr, ndtri
 
+from aerodb.errors import SyntheticRigError
 from aerodb.stereo.geometry.camera import Camera
 from aerodb.stereo.synthetic.raytrace import (
     BACKGROUND,
@@ -139,18 +140,18 @@ class SpriteScene:
         slopes = np.diff(self.body.r) / np.diff(self.body.x)
         if np.any(np.diff(slopes) > 1e-12):
             msg = "SpriteScene: the body profile must be concave (a convex body)"
-            raise ValueError(msg)
+            raise SyntheticRigError(msg)
         if self.dot_shape is not None:
             ds = np.asarray(self.dot_shape, float)
             if ds.ndim != 3 or ds.shape[0] != len(self.markers) or ds.shape[2] != 2:
                 msg = f"dot_shape must be (N={len(self.markers)}, K, 2), got {ds.shape}"
-                raise ValueError(msg)
+                raise SyntheticRigError(msg)
             object.__setattr__(self, "dot_shape", ds)
         if self.dot_texture is not None:
             dt = np.asarray(self.dot_texture, float)
             if dt.ndim != 3 or dt.shape[0] != len(self.markers) or dt.shape[2] != 4:
                 msg = f"dot_texture must be (N={len(self.markers)}, T, 4), got {dt.shape}"
-                raise ValueError(msg)
+                raise SyntheticRigError(msg)
             object.__setattr__(self, "dot_texture", dt)
         c, n, e1, e2 = self.body.surface_frame(self.markers.positions)
         object.__setattr__(self, "_frames", (c, n, e1, e2))

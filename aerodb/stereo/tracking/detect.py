@@ -59,7 +59,7 @@ from numpy.typing import ArrayLike, NDArray
 from scipy import ndimage
 from scipy.spatial import cKDTree
 
-from aerodb.errors import TrackingError
+from aerodb.errors import ArgumentError, FrameIndexError, TrackingError
 from aerodb.stereo.geometry.features import harris_corners
 
 __all__ = [
@@ -208,11 +208,11 @@ def extract_windows(
     fi = np.ascontiguousarray(np.asarray(frame_index, np.int64).reshape(-1))
     c = np.asarray(centre_px, np.int64).reshape(-1, 2)
     if len(fi) != len(c):
-        raise ValueError(f"{len(fi)} frame indices for {len(c)} window centres")
+        raise ArgumentError(f"{len(fi)} frame indices for {len(c)} window centres")
     frames = np.asarray(frames)  # a memory map as a plain array view: no copy
     n, h, w = frames.shape
     if len(fi) and (fi.min() < -n or fi.max() >= n):
-        raise IndexError(f"frame index out of [0, {n}) in the windows' frames")
+        raise FrameIndexError(f"frame index out of [0, {n}) in the windows' frames")
     fi = np.where(fi < 0, fi + n, fi)
     inside = (c[:, 1] - half >= 0) & (c[:, 1] + half < h) & (c[:, 0] - half >= 0) & (
         c[:, 0] + half < w
@@ -270,7 +270,7 @@ def _forstner(
     win = np.asarray(win)
     if win.ndim != 3 or win.shape[1] != win.shape[2] or win.shape[1] < 3:
         # the compiled kernel indexes S × S windows without bounds checks
-        raise ValueError(f"corner windows must be (K, S, S) with S >= 3, got {win.shape}")
+        raise ArgumentError(f"corner windows must be (K, S, S) with S >= 3, got {win.shape}")
     k = len(win)
     return forstner_windows(
         np.ascontiguousarray(win, np.float32),

@@ -11,7 +11,7 @@ import concurrent.futures as cf
 import numpy as np
 import pytest
 
-from aerodb.identify import ModelReference, cm_alpha_from_b, cm_q_from_a, identify, read_attitude
+from aerodb.identify import ModelReference, cm_alpha_from_b, cm_q_from_a, identify, read_attitude_record
 from aerodb.stereo.attitude.layout import read_layout
 from aerodb.stereo.attitude.table import write_attitude
 from aerodb.stereo.calibration.calibfile import load_calibration
@@ -44,7 +44,7 @@ def test_tracking_and_identification_recover_the_coefficients(
     assert res.stats["valid_frames"] == rec.n_frames
     path = write_attitude(res.table, tmp_path / "attitude.parquet")
     result = identify(
-        read_attitude(path),
+        read_attitude_record(path),
         FLOW,
         MODEL,
         model="planar",

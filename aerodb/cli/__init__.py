@@ -1,9 +1,12 @@
 """The ``aerodb`` command line: a thin layer over the library.
 
-Subcommands are loaded lazily (importing the stereo pipeline or the database
-driver costs time that ``aerodb --help`` should not pay).  Each entry of
-:data:`COMMANDS` maps a subcommand to ``"module:attribute"`` of a
-:class:`click.Command`; the parts of the package register theirs there.
+This package is the top layer of :mod:`aerodb` (README "Layout"): the only one
+that imports from every other, and nothing imports from it.  One module per
+command group: :mod:`.db` (the database commands), :mod:`.stereo`,
+:mod:`.identify`, :mod:`.run`.  Subcommands are loaded lazily (importing the
+stereo pipeline or the database driver costs time that ``aerodb --help``
+should not pay): each entry of :data:`COMMANDS` maps a subcommand to
+``"module:attribute"`` of a :class:`click.Command` and its one-line help.
 
 Exit codes: 0 success; 1 bad data or a failed check (a regression that drifted,
 a fit that did not converge, a malformed file); 2 bad usage (click's own).
@@ -21,25 +24,45 @@ from aerodb.errors import AerodbError
 
 __all__ = ["COMMANDS", "cli", "main", "run_safely"]
 
-COMMANDS: dict[str, str] = {
-    # name: "module:attribute"   (keep sorted within each block)
-    # coefficient database (aerodb.db)
-    "diff": "aerodb.cli.db:diff_cmd",
-    "export": "aerodb.cli.db:export_cmd",
-    "ingest": "aerodb.cli.db:ingest_cmd",
-    "init": "aerodb.cli.db:init_cmd",
-    "log": "aerodb.cli.db:log_cmd",
-    "query": "aerodb.cli.db:query_cmd",
-    "regress": "aerodb.cli.db:regress_cmd",
-    "revert": "aerodb.cli.db:revert_cmd",
-    "tag": "aerodb.cli.db:tag_cmd",
-    # the study (aerodb.workflow)
-    "run": "aerodb.cli.run:run_cmd",
-    # stereo pipeline (aerodb.stereo)
-    "stereo": "aerodb.cli.stereo:stereo",
-    # identification (aerodb.identify)
-    "identify": "aerodb.cli.identify:identify_command",
+COMMANDS: dict[str, tuple[str, str]] = {
+    # name: ("module:attribute", the one-line help `aerodb --help` shows without importing it)
+    # coefficient database (aerodb.cli.db)
+    "diff": ("aerodb.cli.db:diff_cmd", "Values added, removed and changed between two commits."),
+    "export": (
+        "aerodb.cli.db:export_cmd",
+        "Write the values as of a commit to CSV, JSON or DAVE-ML.",
+    ),
+    "ingest": (
+        "aerodb.cli.db:ingest_cmd",
+        "Add values from files (CSV, TOML, JSON, DAVE-ML) in one commit.",
+    ),
+    "init": ("aerodb.cli.db:init_cmd", "Create the database, or migrate its schema."),
+    "log": ("aerodb.cli.db:log_cmd", "List the commits, newest first, with their tags."),
+    "query": ("aerodb.cli.db:query_cmd", "Show values as of a commit, filtered."),
+    "regress": (
+        "aerodb.cli.db:regress_cmd",
+        "Compare database values with a reference table (exit 1 on drift).",
+    ),
+    "revert": ("aerodb.cli.db:revert_cmd", "Undo the changes of a commit in a new commit."),
+    "tag": ("aerodb.cli.db:tag_cmd", "Name a commit; without a name, list the tags."),
+    # the study (aerodb.cli.run)
+    "run": (
+        "aerodb.cli.run:run_cmd",
+        "Run the whole study of a case: CFD, MiRo tests, database, report.",
+    ),
+    # stereo pipeline (aerodb.cli.stereo)
+    "stereo": (
+        "aerodb.cli.stereo:stereo",
+        "Stereo pipeline of the MiRo rig: calibrate, triangulate, track, synth.",
+    ),
+    # identification (aerodb.cli.identify)
+    "identify": (
+        "aerodb.cli.identify:identify_command",
+        "Identify Cmα and Cmq+Cmα̇ from attitude tables.",
+    ),
 }
+"""The subcommands, imported on first use (tests/aerodb/cli/test_main.py checks that every
+entry resolves to a command and that ``aerodb --help`` imports none of them)."""
 
 DEFAULT_DB = "aerodb.sqlite"
 
@@ -54,9 +77,16 @@ class LazyGroup(click.Group):
         cmd = super().get_command(ctx, cmd_name)
         if cmd is not None or cmd_name not in COMMANDS:
             return cmd
-        module_name, attr = COMMANDS[cmd_name].split(":")
+        module_name, attr = COMMANDS[cmd_name][0].split(":")
         module = importlib.import_module(module_name)
         return getattr(module, attr)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        """List the subcommands with their stored one-line help: nothing is imported."""
+        rows = [(name, COMMANDS[name][1]) for name in self.list_commands(ctx) if name in COMMANDS]
+        if rows:
+            with formatter.section("Commands"):
+                formatter.write_dl(rows)
 
 
 @click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})

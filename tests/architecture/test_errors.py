@@ -45,7 +45,7 @@ def bare_raises(source: str, filename: str) -> list[str]:
 
 def test_no_builtin_exception_is_raised_by_the_packages():
     found = []
-    for name, path in source_files().items():
+    for path in source_files().values():
         found += bare_raises(path.read_text(encoding="utf-8"), str(path))
     assert found == []
 

@@ -279,6 +279,7 @@ _TABLE_COLUMNS = [
     "mach",
     "alpha_deg",
     "source_kind",
+    "method",
     "test_number",
     "moment_ref",
     "uncertainty",
@@ -286,6 +287,73 @@ _TABLE_COLUMNS = [
     "rating",
     "commit",
 ]
+_MORE_IDENTITY = [
+    "program",
+    "facility",
+    "program_version",
+    "citation",
+    "alpha_range_deg",
+    "reynolds",
+    "p_pa",
+    "t_k",
+    "p0_pa",
+    "t0_k",
+    "roll_deg",
+    "cg",
+    "geometry",
+]
+"""Key columns shown only when rows would otherwise look alike."""
+
+
+def _moment_ref_text(label: Any, x: Any, datum: Any) -> str:
+    """``cg (0.105 m from base)``: the point's label with its position."""
+    if label is None or (isinstance(label, float) and math.isnan(label)):
+        return ""
+    if x is None or (isinstance(x, float) and math.isnan(x)):
+        return str(label)
+    return f"{label} ({x:.6g} m from {datum})"
+
+
+def _deg(a: Any) -> Any:
+    return a if a is None or pd.isna(a) else math.degrees(a)
+
+
+def _with_identity(show: pd.DataFrame, columns: list[str]) -> list[str]:
+    """``columns`` plus the identity columns needed to tell apart rows that look the same."""
+    cols = list(columns)
+    for extra in _MORE_IDENTITY:
+        if extra not in show.columns:
+            continue
+        seen = show[cols].map(_fmt).astype(str).agg("|".join, axis=1)
+        if not seen.duplicated().any():
+            break
+        varies = show.assign(_k=seen).groupby("_k")[extra].agg(
+            lambda s: s.map(_fmt).nunique() > 1
+        )
+        if varies.any():
+            cols.insert(cols.index("test_number") if "test_number" in cols else len(cols), extra)
+    return cols
+
+
+def _display(df: pd.DataFrame) -> pd.DataFrame:
+    """A query frame with the display columns: α in degrees, moment reference with position."""
+    return df.assign(
+        alpha_deg=df["alpha_rad"].map(_deg),
+        alpha_range_deg=[
+            "" if pd.isna(lo) else f"{math.degrees(lo):.6g}..{math.degrees(hi):.6g}"
+            for lo, hi in zip(df["alpha_min_rad"], df["alpha_max_rad"], strict=True)
+        ],
+        roll_deg=df["roll_rad"].map(_deg),
+        cg=[_moment_ref_text("cg", x, d) if not pd.isna(x) else ""
+            for x, d in zip(df["cg_x_m"], df["cg_datum"], strict=True)],
+        moment_ref=[
+            _moment_ref_text(r, x, d)
+            for r, x, d in zip(
+                df["moment_ref"], df["moment_ref_x_m"], df["moment_ref_datum"], strict=True
+            )
+        ],
+        commit=df["commit"].str[:12],
+    )
 
 
 def _filter_options(func: Callable[..., Any]) -> Callable[..., Any]:
@@ -319,6 +387,34 @@ def _filter_options(func: Callable[..., Any]) -> Callable[..., Any]:
         ]
     ):
         func = opt(func)
+    return _identity_options(func)
+
+
+def _identity_options(func: Callable[..., Any]) -> Callable[..., Any]:
+    """``--method``, ``--moment-ref``, ``--test``: what a value is, beyond its coefficient."""
+    for opt in reversed(
+        [
+            click.option(
+                "--method",
+                multiple=True,
+                help=f"Method ({', '.join(voc.METHODS)}); repeatable.",
+            ),
+            click.option(
+                "--moment-ref",
+                "moment_ref",
+                multiple=True,
+                help="Moment reference point by its label (cg, base, ...); repeatable.",
+            ),
+            click.option(
+                "--test",
+                "test_number",
+                multiple=True,
+                help="Test number (#2, pooled{#2,#3}), or a set of tests '#2,#3' for the values "
+                "pooled or fitted jointly over exactly those tests; repeatable.",
+            ),
+        ]
+    ):
+        func = opt(func)
     return func
 
 
@@ -346,13 +442,18 @@ def _filters(**kw: Any) -> dict[str, Any]:
 def query_cmd(
     ctx: click.Context, as_of: str | None, fmt: str, as_json: bool, **filters: Any
 ) -> None:
-    """Show values as of a commit, filtered by coefficient, configuration, variant, source, Mach.
+    """Show values as of a commit, filtered by coefficient, configuration, variant, source,
+    Mach, method, moment reference and test.
 
-    ``--format csv`` and ``json`` print the files ``aerodb ingest`` reads.
+    The table shows what tells the values apart: method, test (or the set of
+    tests pooled), moment reference point with its position, and any other key
+    field (program, facility, α range, ...) in which otherwise equal-looking rows
+    differ.  ``--format csv`` and ``json`` print the files ``aerodb ingest`` reads.
 
     \b
     Example:
-      aerodb query --coef Cmα --config DREV-ISL --mach-min 1.9 --mach-max 2.1
+      aerodb query --coef Cmα --variant cavity --moment-ref cg --method surface_integration
+      aerodb query --coef Cmα --test '#2,#3' --as-of paper-v1
       aerodb query --coef cm_q --source wind_tunnel --as-of paper-v1 --format csv
     """
     with _db(ctx) as db:
@@ -374,11 +475,8 @@ def query_cmd(
     elif df.empty:
         click.echo("no values match")
     else:
-        show = df.assign(
-            alpha_deg=df["alpha_rad"].map(lambda a: a if pd.isna(a) else math.degrees(a)),
-            commit=df["commit"].str[:12],
-        )
-        _echo_table(show[_TABLE_COLUMNS])
+        show = _display(df)
+        _echo_table(show[_with_identity(show, _TABLE_COLUMNS)])
 
 
 # ------------------------------------------------------------------- log
@@ -471,9 +569,29 @@ def diff_cmd(
             f"{d.n_changed} changed"
             + (f" ({d.n_within_tolerance} within tolerance)" if d.n_within_tolerance else "")
         )
-        _echo_table(d.table.drop(columns=["key", "program", "facility", "alpha_rad"]))
+        _echo_table(_diff_display(d.table))
     if exit_code and not d.identical:
         ctx.exit(1)
+
+
+def _diff_display(table: pd.DataFrame) -> pd.DataFrame:
+    """The diff table as shown: identity columns (method, test, moment reference), deltas."""
+    if table.empty:
+        return table
+    show = table.assign(
+        alpha_deg=table["alpha_rad"].map(_deg),
+        moment_ref=[
+            _moment_ref_text(r, x, d)
+            for r, x, d in zip(
+                table["moment_ref"], table["moment_ref_x_m"], table["moment_ref_datum"],
+                strict=True,
+            )
+        ],
+    )
+    base = ["change", "coefficient", "model", "variant", "source_kind", "method", "test_number",
+            "mach", "alpha_deg", "moment_ref"]
+    cols = _with_identity(show, base)
+    return show[cols + ["value_a", "value_b", "unit_a", "unit_b", "delta", "rel_delta", "fields"]]
 
 
 # ------------------------------------------------------------------- tag
@@ -551,6 +669,7 @@ def revert_cmd(
 # ---------------------------------------------------------------- export
 @click.command("export")
 @click.option("--format", "fmt", type=click.Choice(FORMATS), required=True, help="File format.")
+@_filter_options
 @click.option(
     "--as-of", "as_of", default=None, help="Commit, tag, HEAD~N or ISO time [default: HEAD]."
 )
@@ -564,17 +683,23 @@ def revert_cmd(
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 @click.pass_context
 @_safe
-def export_cmd(ctx: click.Context, fmt: str, as_of: str | None, out: str, as_json: bool) -> None:
+def export_cmd(
+    ctx: click.Context, fmt: str, as_of: str | None, out: str, as_json: bool, **filters: Any
+) -> None:
     """Write the values as of a commit to CSV, JSON or DAVE-ML (tables, provenance, checkData).
 
-    Every format reads back with ``aerodb ingest`` (DAVE-ML: .dml or .xml).
+    Every format reads back with ``aerodb ingest`` (DAVE-ML: .dml or .xml).  The
+    filters of ``query`` choose what is written; every format carries each
+    value's method, test and moment reference (DAVE-ML: in the table's varID,
+    name and metadata).
 
     \b
     Example:
       aerodb export --format daveml --as-of paper-v1 --out drev_isl.dml
+      aerodb export --format csv --method surface_integration --moment-ref cg --out cfd.csv
     """
     with _db(ctx) as db:
-        res = export(db, fmt, out, as_of=as_of)
+        res = export(db, fmt, out, as_of=as_of, **_filters(**filters))
     info = {
         "path": res.path,
         "format": res.format,
@@ -595,21 +720,27 @@ def export_cmd(ctx: click.Context, fmt: str, as_of: str | None, out: str, as_jso
 @click.option(
     "--as-of", "as_of", default=None, help="Commit, tag, HEAD~N or ISO time [default: HEAD]."
 )
+@_identity_options
 @click.option("--json", "as_json", is_flag=True, help="Print the comparisons as JSON.")
 @click.pass_context
 @_safe
-def regress_cmd(ctx: click.Context, reference: str, as_of: str | None, as_json: bool) -> None:
+def regress_cmd(
+    ctx: click.Context, reference: str, as_of: str | None, as_json: bool, **filters: Any
+) -> None:
     """Compare database values with a reference table; exit 1 when any is out of tolerance.
 
     REFERENCE is a TOML reference table with a [regress] section (tolerances per
     coefficient, which database values to compare); see aerodb/db/regress.py.
+    --method, --moment-ref and --test narrow the database values compared (on
+    top of the table's own [regress.select]).
 
     \b
     Example:
       aerodb regress cases/basic_finner/reference/table9.toml --as-of HEAD
+      aerodb regress baseline.toml --method surface_integration --moment-ref cg
     """
     with _db(ctx) as db:
-        rep = regress(db, reference, as_of=as_of)
+        rep = regress(db, reference, as_of=as_of, **_filters(**filters))
     if as_json:
         _echo_json(
             {

@@ -143,6 +143,13 @@ class Dialect(ABC):
     def begin_migration(self, conn: Any, timeout_s: float) -> None:
         """Start a transaction that serialises schema migrations."""
 
+    def lock_writes(self, conn: Any) -> None:
+        """Inside an open migration transaction, also take the write lock of commits.
+
+        SQLite's ``BEGIN IMMEDIATE`` already holds it; PostgreSQL locks ``commits``.
+        """
+        return None
+
     def commit(self, conn: Any) -> None:
         """Commit the open transaction."""
         self.execute(conn, "COMMIT")
@@ -346,6 +353,10 @@ class PostgresDialect(Dialect):
         except BaseException:
             self.rollback(conn)
             raise
+
+    def lock_writes(self, conn: Any) -> None:
+        """``LOCK TABLE commits IN EXCLUSIVE MODE`` (what a writer takes)."""
+        self.execute(conn, "LOCK TABLE commits IN EXCLUSIVE MODE")
 
     def table_exists(self, conn: Any, name: str) -> bool:
         """``to_regclass`` honours the search path, so each schema is its own database."""

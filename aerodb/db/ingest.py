@@ -32,6 +32,7 @@ from aerodb.db.records import (
     condition_id,
     configuration_id,
     digest,
+    key_digest,
     provenance_id,
     source_id,
 )
@@ -100,7 +101,7 @@ def _label(row: dict[str, Any], rec: CoefficientRecord) -> str:
     ref = f", about {rec.moment_ref}" if rec.moment_ref else ""
     return (
         f"{rec.coefficient} of {rec.configuration.model}/{rec.configuration.variant} at "
-        f"M {rec.condition.mach:g} ({s.kind}{test}{ref})"
+        f"M {rec.condition.mach:g} ({s.kind}{test}{ref}, {rec.method})"
     )
 
 
@@ -147,12 +148,13 @@ def stage(records: Iterable[CoefficientRecord]) -> _Staged:
             rec.moment_ref,
             rec.moment_ref_x_m,
             rec.moment_ref_datum,
+            rec.method,
         )  # KEY_COLUMNS
         payload_values = (*(getattr(rec, c) for c in PAYLOAD_COLUMNS[:-1]), prov_ids[prov])
         row = dict(zip(KEY_COLUMNS, key_values, strict=True))
         row.update(zip(PAYLOAD_COLUMNS, payload_values, strict=True))
         # the digests of record_key/record_payload, taken straight from the tuples
-        key = row["key_digest"] = digest("key", *key_values)
+        key = row["key_digest"] = key_digest(key_values)
         row["payload_digest"] = digest("payload", *payload_values)
         where = rec.origin or f"record {i}"
         old = rows.get(key)
@@ -263,7 +265,7 @@ def retract_records(
     """Remove the values with the keys of ``records`` (a new commit; history keeps them).
 
     Only the key of each record matters (configuration, condition, source,
-    coefficient, moment reference); keys not stored are counted as unchanged.
+    coefficient, moment reference, method); keys not stored are counted as unchanged.
     """
     if not isinstance(message, str) or not message.strip():
         raise IngestError("a commit needs a message (-m MESSAGE)")

@@ -9,10 +9,15 @@ q·d/V, so values given per degree or in the aircraft normalisation compare.
 
 Filters (all optional, combined with AND; a list means "any of"):
 ``coefficient`` (vocabulary names or aliases), ``configuration`` (the model
-name), ``variant``, ``source_kind``, ``mach_min``/``mach_max`` (inclusive), and
-exact matches on ``program``, ``facility``, ``test_number``, ``grade``,
-``rating``, ``moment_ref``.  ``as_of`` is any reference of
-:meth:`aerodb.db.store.Database.resolve`; the default is HEAD.
+name), ``variant``, ``source_kind``, ``mach_min``/``mach_max`` (inclusive),
+``method`` (names or aliases of :data:`aerodb.db.vocabulary.METHODS`; values
+stored before schema v3 without one are ``unknown``), and exact matches on
+``program``, ``facility``, ``test_number``, ``grade``, ``rating``,
+``moment_ref`` (the point's label).  A ``test_number`` holding commas names a
+*set* of tests: ``"#2,#3"`` selects the values over exactly those tests (the
+pooled mean ``pooled{#2,#3}`` and the joint fit ``joint{#2,#3}``).  ``as_of``
+is any reference of :meth:`aerodb.db.store.Database.resolve`; the default is
+HEAD.
 """
 
 from __future__ import annotations
@@ -35,7 +40,7 @@ from aerodb.db.records import (
 from aerodb.db.store import Commit, Database, open_db
 from aerodb.errors import DatabaseError
 
-__all__ = ["QUERY_COLUMNS", "DiffResult", "diff", "history", "query"]
+__all__ = ["QUERY_COLUMNS", "DiffResult", "diff", "expand_test_numbers", "history", "query"]
 
 _SELECT: tuple[tuple[str, str], ...] = (
     *(
@@ -58,6 +63,12 @@ _SELECT: tuple[tuple[str, str], ...] = (
         (c, f"v.{c}")
         for c in (
             *MOMENT_REF_FIELDS,
+        )
+    ),
+    ("method", "coalesce(v.method, 'unknown')"),
+    *(
+        (c, f"v.{c}")
+        for c in (
             "ref_length_m",
             "ref_area_m2",
             "normalisation",
@@ -114,6 +125,8 @@ _SORT = [
     "citation",
     "coefficient",
     "moment_ref",
+    "moment_ref_x_m",
+    "method",
     "mach",
     "alpha_rad",
     "roll_rad",
@@ -139,6 +152,22 @@ def _as_list(x: Any) -> list[Any] | None:
     return list(x)
 
 
+def expand_test_numbers(values: Iterable[str]) -> list[str]:
+    """Test-number filter values as stored: a set ``"#2,#3"`` → its pooled and joint values.
+
+    A value without commas is a test number as stored (``#2``, ``pooled{#2,#3}``).
+    """
+    out: list[str] = []
+    for v in values:
+        text = str(v).strip()
+        if "," in text and "{" not in text:
+            labels = voc.canonical_test_set(text.split(","), "test")
+            out += [voc.pooled_test_number(kind, labels) for kind in ("pooled", "joint")]
+        else:
+            out.append(text)
+    return out
+
+
 def _filters(
     coefficient: Any = None,
     configuration: Any = None,
@@ -146,6 +175,7 @@ def _filters(
     source_kind: Any = None,
     mach_min: float | None = None,
     mach_max: float | None = None,
+    method: Any = None,
     **exact: Any,
 ) -> tuple[list[str], list[Any]]:
     """WHERE clauses and parameters of the query filters.
@@ -174,14 +204,21 @@ def _filters(
     kinds = _as_list(source_kind)
     if kinds:
         add_in("s.kind", [voc.canonical_source_kind(k) for k in kinds])
+    methods = _as_list(method)
+    if methods:
+        names = sorted({voc.canonical_method(m) for m in methods})
+        where.append(f"coalesce(v.method, 'unknown') IN ({', '.join('?' * len(names))})")
+        params.extend(names)
     exact = {"configuration": configuration, "variant": variant, **exact}
     for name, value in exact.items():
         if name not in _EXACT:
             raise DatabaseError(
                 f"unknown filter {name!r}; accepted: coefficient, source_kind, mach_min, mach_max, "
-                + ", ".join(_EXACT)
+                "method, " + ", ".join(_EXACT)
             )
         values = _as_list(value)
+        if values and name == "test_number":
+            values = expand_test_numbers(values)
         if values:
             add_in(_EXACT[name], values)
     for alias, table, column in (
@@ -369,9 +406,12 @@ _ID_COLUMNS = [
     "program",
     "facility",
     "test_number",
+    "method",
     "mach",
     "alpha_rad",
     "moment_ref",
+    "moment_ref_x_m",
+    "moment_ref_datum",
 ]
 _FIELD_NAMES = [c for c in PAYLOAD_COLUMNS if c != "provenance_id"] + ["provenance_id"]
 

@@ -17,8 +17,10 @@ either ``alpha_deg`` (hand-written tables) or ``alpha_rad`` (exports, which must
 round-trip exactly).
 
 Identity.  Two records are *the same value* when their key agrees: configuration,
-condition, source, coefficient and moment reference point.  Everything else (the
-value, unit, reference length and area, normalisation, uncertainty, grade,
+condition, source (with its test number, which for a value over several tests
+names the set: ``pooled{#2,#3}``), coefficient, moment reference point (label,
+position and datum) and method (:data:`aerodb.db.vocabulary.METHODS`).
+Everything else (the value, unit, reference length and area, normalisation, uncertainty, grade,
 rating, note, provenance) is the *payload*; a new payload for an existing key is
 a change.  Keys and payloads are SHA-256 digests of a typed canonical encoding
 (floats by ``repr``, so exact), see :func:`record_key`.
@@ -29,7 +31,7 @@ from __future__ import annotations
 import hashlib
 import json
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -57,6 +59,7 @@ __all__ = [
     "condition_id",
     "configuration_id",
     "digest",
+    "key_digest",
     "provenance_id",
     "record_from_row",
     "record_key",
@@ -209,12 +212,14 @@ class Source:
 
     Attributes
     ----------
-    kind : {"cfd", "wind_tunnel", "free_flight", "literature"}
+    kind : {"cfd", "wind_tunnel", "free_flight", "literature", "synthetic"}
         How the number was obtained (see :data:`aerodb.db.vocabulary.SOURCE_KINDS`).
     program, program_version : str
         The program that produced it (CFD solver, reduction code) and its version.
     facility, test_number : str
-        Wind tunnel or range, and the test, run or shot number.
+        Wind tunnel or range, and the test, run or shot number; a value over
+        several tests names the set (:func:`aerodb.db.vocabulary.pooled_test_number`:
+        ``pooled{#2,#3}``, ``joint{#1,#2,#3}``).
     citation : str
         Where it is published (required for transcribed values).
     """
@@ -357,6 +362,10 @@ class CoefficientRecord:
         Free text (flags such as "outlier", what was printed).
     provenance : Provenance or None
         Inputs, software, parameters.
+    method : str or None
+        How the value was obtained (:data:`aerodb.db.vocabulary.METHODS`: e.g.
+        ``surface_integration``, ``planar_fit``, ``pooled_mean``); part of the
+        key.  Default: ``as_published`` for a transcribed value, else ``unknown``.
     origin : str
         Where the record was read from (``table.csv, line 4``); used in error
         messages only, not stored, not part of the identity.
@@ -382,6 +391,7 @@ class CoefficientRecord:
     rating: str | None = None
     note: str = ""
     provenance: Provenance | None = None
+    method: str | None = None
     origin: str = field(default="", compare=False, repr=False)
 
     def __post_init__(self) -> None:
@@ -416,6 +426,13 @@ class CoefficientRecord:
         if self.grade in (None, ""):
             raise IngestError("grade: missing; give printed, digitised or computed")
         _set(self, "grade", voc.canonical_grade(self.grade))
+        _set(
+            self,
+            "method",
+            voc.default_method(self.grade)
+            if self.method in (None, "")
+            else voc.canonical_method(self.method),
+        )
         self._check_moment_ref(coef)
         self._check_normalisation(coef)
         self._check_uncertainty()
@@ -537,8 +554,29 @@ def provenance_id(p: Provenance | None) -> str | None:
 
 
 MOMENT_REF_FIELDS = ("moment_ref", "moment_ref_x_m", "moment_ref_datum")
-KEY_COLUMNS = ("configuration_id", "condition_id", "source_id", "coefficient", *MOMENT_REF_FIELDS)
+KEY_COLUMNS = (
+    "configuration_id",
+    "condition_id",
+    "source_id",
+    "coefficient",
+    *MOMENT_REF_FIELDS,
+    "method",
+)
 """Stored columns whose digest is a value's key (what it is)."""
+
+
+def key_digest(values: Sequence[Any]) -> str:
+    """Key digest of the key column values (in :data:`KEY_COLUMNS` order).
+
+    A method of ``unknown`` (or ``None``: a version stored before schema v3, when
+    values had no method) is left out of the digest, so those versions keep the
+    keys they were committed with and a value that still does not say its method
+    is the same value as before.
+    """
+    *head, method = values
+    if method in (None, "unknown"):
+        return digest("key", *head)
+    return digest("key", *head, "method", method)
 
 PAYLOAD_COLUMNS = (
     "value",
@@ -560,7 +598,7 @@ PAYLOAD_COLUMNS = (
 
 def record_key(columns: Mapping[str, Any]) -> str:
     """Key digest from the stored key columns (a mapping with :data:`KEY_COLUMNS`)."""
-    return digest("key", *(columns[c] for c in KEY_COLUMNS))
+    return key_digest([columns.get(c) for c in KEY_COLUMNS])
 
 
 def record_payload(columns: Mapping[str, Any]) -> str:
@@ -576,6 +614,7 @@ VALUE_FIELDS = (
     "ref_length_m",
     "ref_area_m2",
     *MOMENT_REF_FIELDS,
+    "method",
     *PAYLOAD_COLUMNS[4:-1],
 )
 """The value's own fields, in file column order."""
@@ -739,6 +778,7 @@ def record_from_row(row: Mapping[str, Any], *, origin: str = "") -> CoefficientR
             rating=r.get("rating"),
             note=r.get("note") or "",
             provenance=prov,
+            method=r.get("method"),
             origin=origin,
         )
     except (IngestError, VocabularyError) as exc:
@@ -783,6 +823,7 @@ def record_to_row(rec: CoefficientRecord) -> dict[str, Any]:
         "moment_ref": rec.moment_ref,
         "moment_ref_x_m": rec.moment_ref_x_m,
         "moment_ref_datum": rec.moment_ref_datum,
+        "method": rec.method,
         "normalisation": rec.normalisation,
         "uncertainty": rec.uncertainty,
         "uncertainty_kind": rec.uncertainty_kind,

@@ -21,8 +21,12 @@ normalisation), so a database value per degree or in the aircraft normalisation
 compares correctly.
 
 ``match`` may name: coefficient, model, variant, mach, alpha, moment_ref (label
-*and* position), moment_ref_label (label only), test_number, source_kind, program,
-facility.  A ``[regress.tolerance]`` entry ``default`` applies to coefficients
+*and* position), moment_ref_label (label only), test_number, method, source_kind,
+program, facility.  ``select`` (and the ``filters`` of :func:`regress`, the
+command line's ``--method``, ``--moment-ref``, ``--test``) may name
+source_kind, program, facility, test_number (a comma list is a set of tests, as
+in :func:`aerodb.db.query.query`), method, grade, rating, variant,
+configuration, moment_ref.  A ``[regress.tolerance]`` entry ``default`` applies to coefficients
 without their own.  Database values
 from the reference's own source are never compared with it (a reference table
 ingested into the same database does not pass itself).  Every database value
@@ -44,7 +48,7 @@ import pandas as pd
 
 from aerodb.db import vocabulary as voc
 from aerodb.db.io.toml_tables import ReferenceTable, read_toml
-from aerodb.db.query import query
+from aerodb.db.query import expand_test_numbers, query
 from aerodb.db.records import CoefficientRecord
 from aerodb.db.store import Commit, Database, open_db
 from aerodb.errors import ConfigError, RegressionFailure
@@ -61,6 +65,7 @@ _MATCHABLE = {
     "moment_ref",
     "moment_ref_label",
     "test_number",
+    "method",
     "source_kind",
     "program",
     "facility",
@@ -75,6 +80,7 @@ _SELECTABLE = {
     "variant",
     "configuration",
     "moment_ref",
+    "method",
 }
 
 
@@ -91,9 +97,10 @@ class RegressionReport:
     table : pandas.DataFrame
         One row per comparison: ``status`` (``pass``, ``FAIL``, ``missing``,
         ``skipped``), the reference value's coefficient, model, variant, Mach,
-        test; ``reference``, ``value`` (database), ``unit`` (of the reference),
-        ``delta`` (value − reference, in that unit), ``tolerance`` and the
-        database value's source and commit.
+        test, method and moment reference (label and position); ``reference``,
+        ``value`` (database), ``unit`` (of the reference), ``delta`` (value −
+        reference, in that unit), ``tolerance`` and the database value's source,
+        method (``db_method``) and commit.
     """
 
     reference: str
@@ -146,6 +153,12 @@ class RegressionReport:
             f"{self.n_failed} of {len(self.table)} comparisons against {self.reference} failed "
             f"(as of {self.commit.short}): " + "; ".join(lines[:20])
         )
+
+
+def _moment_ref_text(label: str | None, x: float | None, datum: str | None) -> str:
+    if not label:
+        return ""
+    return label if x is None else f"{label} ({x:g} m from {datum})"
 
 
 def _spec_error(ref: ReferenceTable, msg: str) -> ConfigError:
@@ -216,6 +229,7 @@ def _candidates(
         "model": rec.configuration.model,
         "variant": rec.configuration.variant,
         "test_number": rec.source.test_number,
+        "method": rec.method,
         "source_kind": rec.source.kind,
         "program": rec.source.program,
         "facility": rec.source.facility,
@@ -252,6 +266,10 @@ def _candidates(
         values = v if isinstance(v, list) else [v]
         if k == "source_kind":
             values = [voc.canonical_source_kind(x) for x in values]
+        elif k == "method":
+            values = [voc.canonical_method(x) for x in values]
+        elif k == "test_number":
+            values = expand_test_numbers(values)
         m &= df[name].isin(values).to_numpy()
     s = rec.source
     own = (
@@ -265,15 +283,23 @@ def _candidates(
 
 
 def regress(
-    db: Database | str, reference: ReferenceTable | str | Path, *, as_of: Any = None
+    db: Database | str,
+    reference: ReferenceTable | str | Path,
+    *,
+    as_of: Any = None,
+    **filters: Any,
 ) -> RegressionReport:
     """Compare the database (as of ``as_of``, default HEAD) with a reference table.
+
+    ``filters`` (``method``, ``moment_ref``, ``test_number``, or any other
+    ``select`` name) narrow the database values compared, on top of the table's
+    ``[regress.select]``.
 
     Raises
     ------
     ConfigError
         A ``[regress]`` section that is missing a tolerance or holds an
-        unknown key.
+        unknown key, or an unknown filter.
     """
     ref = reference if isinstance(reference, ReferenceTable) else read_toml(reference)
     spec = ref.regress
@@ -300,6 +326,13 @@ def regress(
     mach_tol = float(spec.get("mach_tol", 1e-6))
     alpha_tol = math.radians(float(spec.get("alpha_tol_deg", 1e-6)))
     select = _select(ref, spec.get("select"), "[regress]")
+    given = {k: v for k, v in filters.items() if v not in (None, (), [])}
+    bad = set(given) - _SELECTABLE
+    if bad:
+        raise ConfigError(
+            f"regress: unknown filter(s) {sorted(bad)}; accepted {sorted(_SELECTABLE)}"
+        )
+    select.update(given)
     database = db if isinstance(db, Database) else open_db(str(db))
     try:
         commit = database.resolve("HEAD" if as_of is None else as_of)
@@ -320,12 +353,17 @@ def regress(
             "variant": rec.configuration.variant,
             "mach": rec.condition.mach,
             "test_number": rec.source.test_number,
+            "method": rec.method,
+            "moment_ref": _moment_ref_text(
+                rec.moment_ref, rec.moment_ref_x_m, rec.moment_ref_datum
+            ),
             "reference": rec.value,
             "unit": rec.unit,
             "value": np.nan,
             "delta": np.nan,
             "tolerance": np.nan,
             "db_source": "",
+            "db_method": "",
             "db_commit": "",
             "note": str(check.get("note", "")),
         }
@@ -356,6 +394,7 @@ def regress(
                     "db_source": " ".join(
                         x for x in (c.source_kind, c.program, c.test_number) if x
                     ),
+                    "db_method": c.method,
                     "db_commit": c.commit[:12],
                 }
             )
@@ -366,12 +405,15 @@ def regress(
         "variant",
         "mach",
         "test_number",
+        "method",
+        "moment_ref",
         "reference",
         "value",
         "unit",
         "delta",
         "tolerance",
         "db_source",
+        "db_method",
         "db_commit",
         "note",
     ]

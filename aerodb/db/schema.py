@@ -23,11 +23,19 @@ any ``UPDATE``/``DELETE`` other than closing a value version fail):
     value *versions*: a row is valid from commit ``added_seq`` up to, not
     including, ``removed_seq`` (``NULL`` while current).  A change closes the old
     version and adds a new one; nothing is ever deleted, so every commit stays
-    readable forever.
+    readable forever.  ``method`` (schema v3) is part of the key; ``NULL`` in
+    versions stored before v3 (read as ``unknown``).
+
+Migration 3 adds ``method`` and, in the same transaction, a *carry-over
+commit* (kind ``migrate``, see :mod:`aerodb.db.carry_over`): every current value
+whose method, synthetic source kind or set of pooled tests can be inferred from
+what is stored is closed and re-added with the same payload under its new key.
+Earlier versions are left as they were committed.
 """
 
 from __future__ import annotations
 
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 from datetime import UTC, datetime
 from typing import Any
@@ -158,7 +166,23 @@ _APPEND_ONLY = (
     "provenance",
     "provenance_inputs",
 )
-_FROZEN_VALUE_COLUMNS = ", ".join(c for c in VALUE_COLUMNS if c != "removed_seq")
+_V2_VALUE_COLUMNS = (
+    "vid",
+    "key_digest",
+    "configuration_id",
+    "condition_id",
+    "source_id",
+    "coefficient",
+    "moment_ref",
+    "moment_ref_x_m",
+    "moment_ref_datum",
+    *PAYLOAD_COLUMNS,
+    "payload_digest",
+    "added_seq",
+)
+"""The frozen columns of schema v2 (migration 2 must stay what it was)."""
+_FROZEN_VALUE_COLUMNS = ", ".join(_V2_VALUE_COLUMNS)
+_FROZEN_V3 = ", ".join(c for c in VALUE_COLUMNS if c != "removed_seq")
 
 
 def _sqlite_guards() -> list[str]:
@@ -247,6 +271,23 @@ MIGRATIONS: tuple[Migration, ...] = (
         tuple(_sqlite_guards()),
         tuple(_postgres_guards()),
     ),
+    Migration(
+        3,
+        "the method is part of a value's key; current values carried over",
+        (
+            "ALTER TABLE coefficient_values ADD COLUMN method TEXT",
+            "DROP TRIGGER coefficient_values_frozen",
+            f"CREATE TRIGGER coefficient_values_frozen BEFORE UPDATE OF {_FROZEN_V3} "
+            "ON coefficient_values BEGIN SELECT RAISE(ABORT, 'aerodb: a stored value version "
+            "never changes; ingest a new version'); END",
+        ),
+        (
+            "ALTER TABLE coefficient_values ADD COLUMN method TEXT",
+            "DROP TRIGGER coefficient_values_frozen ON coefficient_values",
+            f"CREATE TRIGGER coefficient_values_frozen BEFORE UPDATE OF {_FROZEN_V3} "
+            "ON coefficient_values FOR EACH ROW EXECUTE FUNCTION aerodb_immutable()",
+        ),
+    ),
 )
 LATEST_VERSION = MIGRATIONS[-1].version
 
@@ -272,12 +313,20 @@ def current_version(dialect: Any, conn: Any) -> int | None:
 
 
 def migrate(
-    dialect: Any, conn: Any, *, target: int = LATEST_VERSION, timeout_s: float = 10.0
+    dialect: Any,
+    conn: Any,
+    *,
+    target: int = LATEST_VERSION,
+    timeout_s: float = 10.0,
+    data_steps: Mapping[int, Callable[[], None]] | None = None,
 ) -> list[int]:
     """Apply the missing migrations up to ``target``; return the versions applied.
 
     Each migration runs in its own transaction, under a lock that serialises
     concurrent ``init`` s, so a crash leaves the schema at a whole version.
+    ``data_steps[version]`` is called inside that transaction after the DDL
+    (the carry-over of values to a new key), so it is applied with the schema
+    or not at all.
 
     Raises
     ------
@@ -302,6 +351,9 @@ def migrate(
             if have != mig.version - 1:
                 raise SchemaError(f"schema v{have} cannot be migrated to v{mig.version}")
             dialect.execute_script(conn, [dialect.ddl(s) for s in mig.statements(dialect.name)])
+            step = (data_steps or {}).get(mig.version)
+            if step is not None:
+                step()
             dialect.execute(
                 conn,
                 "INSERT INTO schema_version (version, description, applied_at) VALUES (?, ?, ?)",

@@ -147,7 +147,7 @@ class Commit:
     message, author : str
     committed_at : str
         UTC time, ISO 8601 (``2026-05-09T12:00:00.000000Z``).
-    kind : {"ingest", "revert", "retract"}
+    kind : {"ingest", "revert", "retract", "migrate"}
     reverts_id : str or None
         For a revert, the commit it undoes.
     n_added, n_removed : int
@@ -415,12 +415,18 @@ class Database:
     def init(
         cls, url: str, *, timeout_s: float = DEFAULT_TIMEOUT_S, target: int = schema.LATEST_VERSION
     ) -> Database:
-        """Create the database (or migrate it to ``target``) and open it."""
+        """Create the database (or migrate it to ``target``) and open it.
+
+        Migrating to v3 also makes the carry-over commit of :mod:`aerodb.db.carry_over`.
+        """
         dialect, where = parse_url(str(url))
         conn = dialect.connect(where, create=True, timeout_s=timeout_s)
         db = cls(str(url), dialect, conn, timeout_s)
         try:
-            schema.migrate(dialect, conn, target=target, timeout_s=timeout_s)
+            from aerodb.db.carry_over import carry_over  # it builds on this module
+
+            steps = {3: lambda: carry_over(db)}
+            schema.migrate(dialect, conn, target=target, timeout_s=timeout_s, data_steps=steps)
         except BaseException:
             db.close()
             raise

@@ -1,7 +1,7 @@
 """The controlled vocabulary of the coefficient database.
 
-Every coefficient name, unit, normalisation, uncertainty kind, grade, rating and
-source kind that enters the database is mapped here to one canonical spelling;
+Every coefficient name, unit, normalisation, uncertainty kind, grade, rating,
+source kind and method that enters the database is mapped here to one canonical spelling;
 anything else is a :class:`~aerodb.errors.VocabularyError` that lists what is
 accepted.  Canonical coefficient names use the paper's symbols (``Cmα``,
 ``Cmq+Cmα̇``); each also has ASCII aliases (``cm_alpha``, ``cmq_plus_cmadot``)
@@ -27,6 +27,8 @@ length.  Every coefficient needs a reference area.
 from __future__ import annotations
 
 import math
+import re
+from collections.abc import Iterable
 from dataclasses import dataclass
 
 from aerodb.errors import VocabularyError
@@ -34,6 +36,7 @@ from aerodb.errors import VocabularyError
 __all__ = [
     "COEFFICIENTS",
     "GRADES",
+    "METHODS",
     "NORMALISATIONS",
     "RATINGS",
     "SOURCE_KINDS",
@@ -43,12 +46,17 @@ __all__ = [
     "canonical_coefficient",
     "canonical_datum",
     "canonical_grade",
+    "canonical_method",
     "canonical_normalisation",
     "canonical_rating",
     "canonical_source_kind",
     "canonical_uncertainty_kind",
+    "canonical_test_set",
     "canonical_unit",
+    "default_method",
+    "pooled_test_number",
     "si_factor",
+    "tests_of",
 ]
 
 
@@ -171,10 +179,48 @@ SOURCE_KINDS: dict[str, tuple[str, ...]] = {
     "wind_tunnel": ("wind tunnel", "wind-tunnel", "tunnel", "WT"),
     "free_flight": ("free flight", "free-flight", "range", "aeroballistic range"),
     "literature": ("handbook", "prediction"),
+    "synthetic": ("rendered", "simulated"),
 }
 """How the number was obtained.  ``literature`` is for values whose method is none
 of the others (handbooks, semi-empirical predictions, compilations); a CFD result
-printed in a paper is ``cfd`` with ``grade = "printed"`` and the paper as citation."""
+printed in a paper is ``cfd`` with ``grade = "printed"`` and the paper as citation.
+``synthetic`` is a value this project computed from *rendered* recordings (the
+synthetic MiRo tests): a closure check of the pipeline, never a measurement."""
+
+METHODS: dict[str, tuple[str, ...]] = {
+    "surface_integration": ("surface integration", "forces"),
+    "profile_method": ("profile method", "profiles"),
+    "planar_fit": ("planar", "planar fit"),
+    "epicyclic_fit": ("epicyclic", "epicyclic fit"),
+    "joint_fit": ("joint", "joint fit"),
+    "pooled_mean": ("pooled", "pooled mean"),
+    "range_multifit": ("range multifit", "6-DOF multiple fit"),
+    "as_published": ("as published", "published"),
+    "unknown": (),
+}
+"""How a value was obtained from its data -- part of the value's identity.
+
+``surface_integration``
+    CFD: pressure and shear stress integrated over the model's surface (per
+    angle; the α-sweep derivatives are fits of these).
+``profile_method``
+    CFD: loads from the pressure profiles in the inclination planes.
+``planar_fit``
+    one free-oscillation test: damped sine (Eq. 12) fitted to α.
+``epicyclic_fit``
+    one free-oscillation test: two-arm epicyclic model fitted to ξ = β + iα.
+``joint_fit``
+    several tests fitted together with a shared Cmα and Cmq.
+``pooled_mean``
+    the mean of several tests' own values.
+``range_multifit``
+    aeroballistic range: 6-DOF multiple fit of several shots.
+``as_published``
+    transcribed (grade ``printed``/``digitised``): the method is the
+    publication's, stated in its citation; the default of transcribed values.
+``unknown``
+    not recorded (values stored before schema v3 whose method could not be
+    inferred); the default of computed values that do not say."""
 
 DATUMS: dict[str, tuple[str, ...]] = {"nose": ("tip", "nose tip"), "base": ()}
 """Where an axial position (CG, moment reference) is measured from."""
@@ -254,8 +300,63 @@ def canonical_rating(rating: object, field: str = "rating") -> str:
 
 
 def canonical_source_kind(kind: object, field: str = "source_kind") -> str:
-    """Canonical source kind: ``cfd``, ``wind_tunnel``, ``free_flight`` or ``literature``."""
+    """Canonical source kind (:data:`SOURCE_KINDS`): ``cfd``, ``wind_tunnel``, ...``synthetic``."""
     return _canonical(kind, SOURCE_KINDS, "source kind", field)
+
+
+def canonical_method(method: object, field: str = "method") -> str:
+    """Canonical method (:data:`METHODS`): ``surface_integration``, ``planar_fit``, ..."""
+    return _canonical(method, METHODS, "method", field)
+
+
+def default_method(grade: str) -> str:
+    """The method of a value that does not give one: ``as_published`` when transcribed."""
+    return "as_published" if grade in ("printed", "digitised") else "unknown"
+
+
+_SET = re.compile(r"^(?P<kind>[A-Za-z_]+)\{(?P<labels>[^{}]*)\}$")
+
+
+def _natural(label: str) -> tuple[object, ...]:
+    return tuple(int(p) if p.isdigit() else p for p in re.split(r"(\d+)", label))
+
+
+def canonical_test_set(labels: Iterable[str], field: str = "tests") -> tuple[str, ...]:
+    """The test labels of a pooled value, deduplicated and in natural order (#2 < #10).
+
+    Raises
+    ------
+    VocabularyError
+        For an empty set or a label holding ``{``, ``}`` or ``,``.
+    """
+    out = set()
+    for label in labels:
+        text = str(label).strip()
+        if not text or set(text) & set("{},"):
+            raise VocabularyError(
+                f"{field}: test label {label!r} must be non-empty and hold no braces or commas"
+            )
+        out.add(text)
+    if not out:
+        raise VocabularyError(f"{field}: a pooled value needs the tests it pools")
+    return tuple(sorted(out, key=_natural))
+
+
+def pooled_test_number(kind: str, labels: Iterable[str]) -> str:
+    """The test number of a value over several tests: ``pooled{#2,#3}``, ``joint{#1,#2,#3}``.
+
+    The set of tests is part of the test number, so a pooled value over {#2, #3}
+    is a different value from one over {#1, #2, #3}.
+    """
+    return f"{kind}{{{','.join(canonical_test_set(labels))}}}"
+
+
+def tests_of(test_number: str) -> tuple[str, ...]:
+    """The tests behind a test number: ``pooled{#2,#3}`` → (#2, #3); ``#2`` → (#2,); "" → ()."""
+    m = _SET.match(test_number or "")
+    if m:
+        return tuple(x for x in m.group("labels").split(",") if x)
+    return (test_number,) if test_number else ()
 
 
 def canonical_datum(datum: object, field: str = "datum") -> str:

@@ -9,9 +9,11 @@ Decisions, stated once:
   that JSON and ``aerodb run`` store the same values).
 * MiRo values (:func:`miro_records`, through :mod:`aerodb.db.io.identify_json`):
   Cmα and Cmq+Cmα̇ (ballistic q·d/V) about the rotation point (``cg``) per
-  test and pooled, with σ and the 95 % interval; source kind ``wind_tunnel``,
-  facility ``"MiRo rig"`` or, for rendered recordings,
-  ``"MiRo rig (SYNTHETIC recordings)"`` with a note.
+  test (method ``planar_fit``/``epicyclic_fit``), pooled (``pooled_mean``,
+  test number ``pooled{#1,#2,#3}``) and jointly fitted (``joint_fit``,
+  ``joint{...}``), with σ and the 95 % interval; source kind ``wind_tunnel``
+  and facility ``"MiRo rig"`` or, for rendered recordings, source kind
+  ``synthetic``, facility ``"MiRo rig (SYNTHETIC recordings)"`` and a note.
 * Provenance: input files with SHA-256, the software version, the parameters.
 """
 
@@ -28,6 +30,7 @@ from aerodb.db.records import (
     Condition,
     Configuration,
 )
+from aerodb.errors import IngestError
 from cfd_postproc.study import CaseAnalysis
 
 __all__ = [
@@ -87,32 +90,54 @@ def miro_records(
     variant : str
         Configuration the rig tested (the MiRo model: ``"cavity"``).
     tests : sequence of mapping
-        Per test (and ``"pooled"``): ``name``, ``flow`` (FreeStream),
-        ``cm_alpha``/``cm_q`` as ``{"value", "sigma", "ci95": [lo, hi]}``,
-        ``inputs`` {path: sha256}, ``parameters``.
+        Per test, and ``"pooled"`` / ``"joint"`` for the estimates over all the
+        tests given: ``name``, ``flow`` (FreeStream), ``cm_alpha``/``cm_q`` as
+        ``{"value", "sigma", "ci95": [lo, hi]}``, ``inputs`` {path: sha256},
+        ``parameters`` (a test's ``model``, planar or epicyclic, gives its
+        method; its ``synthetic`` flag overrides ``synthetic``).
     synthetic : bool
-        Whether the recordings were rendered (labelled in facility and note).
+        Whether the recordings were rendered (source kind ``synthetic``,
+        labelled in facility and note).
     """
     m = case.model
     root = case.path.parent.resolve()
-    facility = SYNTHETIC_FACILITY if synthetic else FACILITY
-    note = SYNTHETIC_NOTE if synthetic else ""
-    out: list[CoefficientRecord] = []
+    singles: list[dict[str, Any]] = []
+    combined: dict[str, dict[str, Any]] = {}
+    labels: dict[str, dict[str, str]] = {}
+    flows = []
     for t in tests:
-        fs = t["flow"]
-        entry = {"name": str(t["name"]), "parameters": dict(t.get("parameters", {})),
-                 "inputs": list(input_files(t.get("inputs", {}), root))}
+        name = str(t["name"])
+        params = dict(t.get("parameters", {}))
+        entry: dict[str, Any] = {"name": name, "parameters": params,
+                                 "inputs": list(input_files(t.get("inputs", {}), root))}
         entry.update({k: t[k] for k in ("cm_alpha", "cm_q") if t.get(k) is not None})
-        if len(entry) == 3:
+        if "cm_alpha" not in entry and "cm_q" not in entry:
             continue
-        out += records_from_identify(
-            {"tests": [entry]}, configuration=case_configuration(case, variant),
-            condition=Condition(mach=fs.mach, reynolds=fs.reynolds_per_m * m.d_m, p_pa=fs.p,
-                                t_k=fs.t),
-            ref_length_m=m.d_m, ref_area_m2=m.reference.area_m2, moment_ref="cg",
-            moment_ref_x_m=m.x_from_base_m(m.cg_m), moment_ref_datum="base",
-            facility=facility, note=note, program_version=__version__)
-    return out
+        flows.append(t["flow"])
+        if name in ("pooled", "joint"):
+            combined[name] = entry
+            continue
+        rendered = bool(params.get("synthetic", synthetic))
+        labels[name] = {"name": name, "facility": SYNTHETIC_FACILITY if rendered else FACILITY,
+                        "note": SYNTHETIC_NOTE if rendered else "",
+                        "kind": "synthetic" if rendered else "wind_tunnel"}
+        singles.append(entry)
+    if not flows:
+        return []
+    fs = flows[0]
+    if any(f != fs for f in flows):
+        raise IngestError(
+            "MiRo tests: the tests and their pooled values must share one flow (case [miro] "
+            "flow); store tests at other flows from their own identification results"
+        )
+    return records_from_identify(
+        {"tests": singles, **combined}, configuration=case_configuration(case, variant),
+        condition=Condition(mach=fs.mach, reynolds=fs.reynolds_per_m * m.d_m, p_pa=fs.p,
+                            t_k=fs.t),
+        ref_length_m=m.d_m, ref_area_m2=m.reference.area_m2, moment_ref="cg",
+        moment_ref_x_m=m.x_from_base_m(m.cg_m), moment_ref_datum="base",
+        facility=SYNTHETIC_FACILITY if synthetic else FACILITY,
+        note=SYNTHETIC_NOTE if synthetic else "", program_version=__version__, tests=labels)
 
 
 def miro_test_labels(case) -> dict[str, dict[str, str]]:
@@ -121,13 +146,13 @@ def miro_test_labels(case) -> dict[str, dict[str, str]]:
     ``aerodb run`` writes test ``#2``'s attitude table as ``2.parquet``, so
     ``aerodb identify`` labels it ``2``; a label matches a test by its name
     with or without the ``#``.  Synthetic tests carry the synthetic facility
-    and note, as in :func:`miro_records`.
+    and note and the source kind ``synthetic``, as in :func:`miro_records`.
     """
     out: dict[str, dict[str, str]] = {}
     for t in case.miro_tests:
         entry = {"name": t.name}
         if t.is_synthetic:
-            entry.update(facility=SYNTHETIC_FACILITY, note=SYNTHETIC_NOTE)
+            entry.update(facility=SYNTHETIC_FACILITY, note=SYNTHETIC_NOTE, kind="synthetic")
         for label in {t.name, t.name.strip("#") or "test"}:
             out[label] = entry
     return out

@@ -12,7 +12,10 @@ Layout of a written file (DAVE-ML 2.0 elements, namespace
   output variable per table.  The output's ``description`` holds the aerodb
   metadata of the table as JSON (configuration, source, conventions, and per
   point the full condition, uncertainty, interval, note and provenance), so the
-  file reads back into equal records.
+  file reads back into equal records.  Its ``varID`` (``t0003_cm_alpha_surface_integration_cg``)
+  and ``name`` (``Cmα DREV-ISL/cavity cfd OpenFOAM surface_integration about cg
+  (0.105 m from base)``) tell the tables of one coefficient apart by method,
+  source, test and moment reference.
 * One ``breakpointDef`` per table axis, one ``griddedTableDef`` per table
   (``provenanceRef``, ``breakpointRefs``, an ``uncertainty`` table when every
   point has one, ``dataTable`` with the last breakpoint varying fastest) and one
@@ -21,7 +24,7 @@ Layout of a written file (DAVE-ML 2.0 elements, namespace
   for tables with two or more Mach breakpoints, the linear interpolate half way
   between the first two.  :func:`read_daveml` re-evaluates every shot.
 
-Grouping.  Records that share configuration, source, coefficient and every
+Grouping.  Records that share configuration, source, coefficient, method and every
 convention (moment reference, unit, normalisation, reference length and area,
 uncertainty kind, grade, rating) form tables.  Mach is the breakpoint; α too
 when the points form a full Mach × α grid; otherwise one Mach table per α (and
@@ -69,6 +72,7 @@ def _group_key(r: CoefficientRecord) -> tuple[Any, ...]:
         r.moment_ref,
         r.moment_ref_x_m,
         r.moment_ref_datum,
+        r.method,
         r.unit,
         r.normalisation,
         r.ref_length_m,
@@ -138,6 +142,34 @@ def _sub(parent: ET.Element, tag: str, text: str | None = None, **attrib: str) -
 
 def _ascii_id(name: str) -> str:
     return voc.canonical_coefficient(name).ascii
+
+
+def _token(text: str) -> str:
+    """``pooled{#2,#3}`` → ``pooled_2_3``: a part of an XML identifier."""
+    return re.sub(r"[^A-Za-z0-9]+", "_", text).strip("_")
+
+
+def _table_id(n: int, r: CoefficientRecord) -> str:
+    parts = [f"t{n:04d}", _ascii_id(r.coefficient), r.method or "unknown"]
+    parts += [_token(x) for x in (r.source.test_number, r.moment_ref or "") if _token(x)]
+    return "_".join(parts)
+
+
+def _table_name(r: CoefficientRecord) -> str:
+    s = r.source
+    parts = [r.coefficient, f"{r.configuration.model}/{r.configuration.variant}", s.kind]
+    parts += [x for x in (s.program, s.facility) if x]
+    parts.append(r.method or "unknown")
+    if s.test_number:
+        parts.append(f"test {s.test_number}")
+    if r.moment_ref:
+        where = (
+            f" ({r.moment_ref_x_m:g} m from {r.moment_ref_datum})"
+            if r.moment_ref_x_m is not None
+            else ""
+        )
+        parts.append(f"about {r.moment_ref}{where}")
+    return " ".join(parts)
 
 
 def _year(citation: str) -> str:
@@ -217,14 +249,14 @@ def write_daveml(
     tables: list[tuple[str, list[str], list[CoefficientRecord], tuple[Any, ...]]] = []
     for key, pts in groups.items():
         for axes, table_pts in _tables(pts):
-            tid = f"t{len(tables) + 1:04d}_{_ascii_id(key[2])}"
+            tid = _table_id(len(tables) + 1, table_pts[0])
             tables.append((tid, axes, table_pts, key))
     for tid, _axes, pts, _key in tables:
         first = pts[0]
         var = _sub(
             root,
             "variableDef",
-            name=f"{first.coefficient} {first.configuration.model}",
+            name=_table_name(first),
             varID=tid,
             units=_UNITS[first.unit],
         )
@@ -338,6 +370,7 @@ def _meta(pts: list[CoefficientRecord]) -> dict[str, Any]:
         "moment_ref": r.moment_ref,
         "moment_ref_x_m": r.moment_ref_x_m,
         "moment_ref_datum": r.moment_ref_datum,
+        "method": r.method,
         "normalisation": r.normalisation,
         "ref_length_m": r.ref_length_m,
         "ref_area_m2": r.ref_area_m2,
@@ -597,6 +630,7 @@ def _records(
                 moment_ref=meta["moment_ref"],
                 moment_ref_x_m=meta["moment_ref_x_m"],
                 moment_ref_datum=meta["moment_ref_datum"],
+                method=meta.get("method"),
                 normalisation=meta["normalisation"],
                 uncertainty=pt["uncertainty"],
                 uncertainty_kind=meta["uncertainty_kind"]

@@ -27,9 +27,16 @@ up to two records:
   the paper measures is the sum; ballistic normalisation q·d/V.
 
 with ``sigma`` as the uncertainty (kind ``sigma``) and the 95 % interval as
-``ci95_low``/``ci95_high``, grade ``computed``, source kind ``wind_tunnel``,
-``test_number`` = the test's name (``"pooled"`` for the pooled estimate,
-``"joint"`` for the joint fit with shared Cmα and Cmq).  The frequency, A and
+``ci95_low``/``ci95_high``, grade ``computed``, source kind ``wind_tunnel`` --
+``synthetic`` for a test whose recordings were rendered (its ``tests`` entry
+says ``kind = "synthetic"``, or its facility or note says ``SYNTHETIC``; a
+pooled value is synthetic when any of its tests is) -- and ``test_number`` =
+the test's name.  The pooled estimate and the joint fit (shared Cmα and Cmq)
+name the set of tests they combine: ``pooled{#2,#3}``, ``joint{#2,#3}``
+(:func:`aerodb.db.vocabulary.pooled_test_number`), so a pool of other tests is
+another value.  Methods: a test's ``planar_fit`` or ``epicyclic_fit`` (from its
+``provenance.method.model``, or ``model`` in its parameters), ``pooled_mean``,
+``joint_fit``.  The frequency, A and
 B (with their uncertainties), the paper's FFT and log-decrement estimates, the
 fit window and method and any other scalar fields of a test go to the
 provenance parameters, its input files to the provenance inputs.
@@ -43,6 +50,7 @@ from pathlib import Path
 from typing import Any
 
 from aerodb import __version__
+from aerodb.db import vocabulary as voc
 from aerodb.db.io._text import finite_number, load_json
 from aerodb.db.records import (
     CoefficientRecord,
@@ -190,6 +198,41 @@ def _parameters(entry: Mapping[str, Any], where: str) -> dict[str, Any]:
     return params
 
 
+def _kind(
+    over: Mapping[str, str], facility: str, note: str, source_kind: str | None
+) -> str:
+    """Source kind of a test: its own, the caller's, or synthetic when labelled SYNTHETIC."""
+    if over.get("kind"):
+        return over["kind"]
+    if source_kind:
+        return source_kind
+    text = f"{over.get('facility', facility)} {over.get('note', note)}"
+    return "synthetic" if "SYNTHETIC" in text else "wind_tunnel"
+
+
+_MODEL_METHODS = {"planar": "planar_fit", "epicyclic": "epicyclic_fit"}
+
+
+def _test_method(entry: Mapping[str, Any], params: Mapping[str, Any]) -> str:
+    """A single test's method from the model it was identified with (else ``unknown``)."""
+    prov = entry.get("provenance")
+    method = prov.get("method") if isinstance(prov, Mapping) else None
+    model = method.get("model") if isinstance(method, Mapping) else None
+    model = model or params.get("model") or entry.get("model")
+    return _MODEL_METHODS.get(model, "unknown") if isinstance(model, str) else "unknown"
+
+
+def _labels(entry: Mapping[str, Any], where: str) -> list[str]:
+    """The tests a pooled or joint estimate without test entries combines (its ``labels``)."""
+    labels = entry.get("labels")
+    if not isinstance(labels, list) or not labels:
+        raise IngestError(
+            f'{where}: no tests to name the set it combines; give its "labels" '
+            "(the test names) or the tests themselves"
+        )
+    return [str(x) for x in labels]
+
+
 def records_from_identify(
     result: Mapping[str, Any] | str | Path,
     *,
@@ -203,6 +246,7 @@ def records_from_identify(
     facility: str = "",
     citation: str = "",
     note: str = "",
+    source_kind: str | None = None,
     program: str = "aerodb.identify",
     program_version: str = __version__,
     include_pooled: bool = True,
@@ -229,6 +273,9 @@ def records_from_identify(
         The rotation point, about which the rig measures the moment.
     facility, citation, note, program, program_version : str
         Source fields and a note on every record.
+    source_kind : str, optional
+        Source kind of the tests; default ``synthetic`` when the facility or
+        note says ``SYNTHETIC``, else ``wind_tunnel``.
     include_pooled : bool
         Also return the pooled (``test_number = "pooled"``, when there are
         several tests) and joint-fit (``"joint"``) estimates when the result
@@ -239,8 +286,8 @@ def records_from_identify(
         Parameters common to every test (e.g. Iy, the flow basis).
     tests : mapping, optional
         Per test label (and ``"pooled"``, ``"joint"``): ``name`` (the stored
-        test number), ``facility`` and ``note`` instead of the common ones,
-        e.g. a case's test names and its synthetic label.
+        test number), ``facility``, ``note`` and ``kind`` (source kind) instead
+        of the common ones, e.g. a case's test names and its synthetic label.
 
     Raises
     ------
@@ -294,16 +341,25 @@ def records_from_identify(
     records = []
     overrides = dict(tests or {})
     # the pooled and joint estimates are labelled as their tests are, when all agree
+    kinds = {r[0]: _kind(overrides.get(r[0], {}), facility, note, source_kind) for r in test_rows}
+    names = [overrides.get(r[0], {}).get("name", r[0]) for r in test_rows]
     shared_label = {
         (overrides.get(r[0], {}).get("facility", facility),
          overrides.get(r[0], {}).get("note", note))
         for r in test_rows
     }
-    if len(shared_label) == 1:
-        fac, txt = next(iter(shared_label))
-        for name in ("pooled", "joint"):
-            overrides.setdefault(name, {"facility": fac, "note": txt})
-    for label, entry, cond, d, area, files in rows:
+    for name in ("pooled", "joint"):
+        over = dict(overrides.get(name, {}))
+        if len(shared_label) == 1:
+            fac, txt = next(iter(shared_label))
+            over.setdefault("facility", fac)
+            over.setdefault("note", txt)
+        if kinds:
+            over.setdefault(
+                "kind", "synthetic" if "synthetic" in kinds.values() else next(iter(kinds.values()))
+            )
+        overrides[name] = over
+    for i, (label, entry, cond, d, area, files) in enumerate(rows):
         where = f"{prefix}test {label}"
         over = overrides.get(label, {})
         params: dict[str, Any] = dict(parameters or {})
@@ -313,8 +369,16 @@ def records_from_identify(
             f"aerodb {program_version}"
         )
         prov = Provenance(str(software), params, tuple(files))
-        source = Source("wind_tunnel", program, program_version,
-                        over.get("facility", facility), over.get("name", label), citation)
+        if i >= len(test_rows):  # the pooled estimate or the joint fit
+            members = names or _labels(entry, where)
+            test_number = voc.pooled_test_number(label, members)
+            method = "pooled_mean" if label == "pooled" else "joint_fit"
+        else:
+            test_number = over.get("name", label)
+            method = _test_method(entry, params)
+        kind = kinds.get(label) or _kind(over, facility, note, source_kind)
+        source = Source(kind, program, program_version,
+                        over.get("facility", facility), test_number, citation)
         area = area if area is not None else math.pi * d**2 / 4.0
         for q, coef, norm in (("cm_alpha", "Cmα", None), ("cm_q", "Cmq+Cmα̇", "qd/V")):
             got = _quantity(entry, q, where)
@@ -343,6 +407,7 @@ def records_from_identify(
                         ci95_high=None if ci is None else ci[1],
                         note=over.get("note", note),
                         provenance=prov,
+                        method=method,
                         origin=where,
                     )
                 )

@@ -16,9 +16,11 @@ Decisions, stated once:
 * Values: the α-sweep derivatives CX0, CNα (1/rad), Cmα about the CG and about
   the base (1/rad), with the least-squares standard error as σ where the fit
   has residual degrees of freedom; and per angle CX, CN, Cm about the CG.
-  Source kind ``cfd``, program = the configuration's ``solver`` text; the
-  profile-method estimates are a separate source (``program`` suffixed
-  ``" + profile method"``) so both methods sit side by side.
+  Source kind ``cfd``, program = the configuration's ``solver`` text; method
+  ``surface_integration`` (the integrated surface loads and the fits of them
+  over α), and ``profile_method`` for the estimates from the inclination-plane
+  profiles, whose program is also suffixed ``" + profile method"`` (as before
+  methods were part of the key, so stored values keep their source).
 * Condition: Mach, p, T and the Reynolds number on d; the derivatives carry the
   α range of their sweep, the per-angle values their α.
 * Provenance: the input files (paths relative to the case folder), the
@@ -209,15 +211,19 @@ def records_from_sweep(
             inputs=input_files(files, base),
         )
         solver = ca.get("solver") or "CFD"
-        methods = [("surface", solver, sweep, _get(ca, "sweep_base", where, expect=Mapping))]
+        methods = [("surface_integration", solver, sweep,
+                    _get(ca, "sweep_base", where, expect=Mapping))]
         if ca.get("profile_sweep_cg") is not None:
-            methods.append(("profiles", f"{solver} + profile method",
+            methods.append(("profile_method", f"{solver} + profile method",
                             _get(ca, "profile_sweep_cg", where, expect=Mapping),
                             _get(ca, "profile_sweep_base", where, expect=Mapping)))
         for method, program, sw, swb in methods:
             here = f"{where}, {method}"
             src = Source(kind="cfd", program=program)
-            note = "" if method == "surface" else "profile method (inclination-plane profiles)"
+            note = "" if method == "surface_integration" else (
+                "profile method (inclination-plane profiles)"
+            )
+            common["method"] = method
             alphas = _floats(sw, "alpha_rad", here)
             per = {k: _floats(sw, k, here, len(alphas)) for k in ("CX", "CN", "Cm")}
             rng = Condition(**cond_common, alpha_min_rad=min(alphas), alpha_max_rad=max(alphas))

@@ -30,8 +30,8 @@ def run(db_url):
 
 
 def test_full_cycle(run, tmp_path):
-    assert "schema v2" in run("init").output
-    assert "schema v2" in run("init").output  # safe to repeat
+    assert "schema v3" in run("init").output
+    assert "schema v3" in run("init").output  # safe to repeat
     out = run("ingest", TABLE1, TABLE2, "-m", "Paper Tables 1 and 2", "--author", "lm").output
     assert out.startswith("committed ") and "16 added" in out
     assert "nothing to commit: all 16 values" in run("ingest", TABLE1, TABLE2, "-m", "again").output

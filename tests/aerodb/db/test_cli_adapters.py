@@ -76,7 +76,12 @@ def test_identify_json_is_ingested_with_its_flow_and_files(identified, run, db_u
     # two tests, pooled and joint: Cmα and Cmq+Cmα̇ each
     assert "8 added" in out
     df = query(db_url, variant="cavity")
-    assert sorted(set(df["test_number"])) == ["joint", "pooled", "test2", "test3"]
+    assert sorted(set(df["test_number"])) == [
+        "joint{test2,test3}", "pooled{test2,test3}", "test2", "test3"
+    ]
+    methods = dict(zip(df["test_number"], df["method"], strict=True))
+    assert methods == {"test2": "planar_fit", "test3": "planar_fit",
+                       "pooled{test2,test3}": "pooled_mean", "joint{test2,test3}": "joint_fit"}
     for name, (cma, cmq) in TRUTH.items():
         entry = next(t for t in doc["tests"] if t["label"] == name)
         rows = df[df["test_number"] == name].set_index("coefficient")
@@ -98,10 +103,10 @@ def test_identify_json_is_ingested_with_its_flow_and_files(identified, run, db_u
         params = json.loads(a["parameters"])
         assert params["frequency_hz"]["value"] == entry["frequency_hz"]["value"]
         assert params["window"] == entry["provenance"]["window"]
-    pooled = df[(df["test_number"] == "pooled") & (df["coefficient"] == "Cmα")].iloc[0]
+    pooled = df[(df["test_number"] == "pooled{test2,test3}") & (df["coefficient"] == "Cmα")].iloc[0]
     assert pooled["value"] == doc["pooled"]["cm_alpha"]["value"]
     assert len(pooled["inputs"]) == 2
-    joint = df[(df["test_number"] == "joint") & (df["coefficient"] == "Cmα")].iloc[0]
+    joint = df[(df["test_number"] == "joint{test2,test3}") & (df["coefficient"] == "Cmα")].iloc[0]
     assert joint["value"] == doc["joint"]["cm_alpha"]["value"]
     # the same file again adds nothing
     again = run("ingest", str(path), "--model", "DREV-ISL", "--variant", "cavity",

@@ -135,7 +135,7 @@ def test_daveml_structure_provenance_and_checkdata(full_db, tmp_path):
     cn = [
         t
         for t in tables
-        if t.get("name").endswith("_cn") and len(t.findall("d:breakpointRefs/d:bpRef", ns)) == 2
+        if t.get("name").split("_")[1] == "cn" and len(t.findall("d:breakpointRefs/d:bpRef", ns)) == 2
     ]
     assert len(cn) == 1
     data = [float(x) for x in cn[0].findtext("d:dataTable", namespaces=ns).split(",")]
@@ -146,7 +146,7 @@ def test_daveml_structure_provenance_and_checkdata(full_db, tmp_path):
     cx0 = [
         t
         for t in tables
-        if t.get("name").endswith("_cx0")
+        if t.get("name").split("_")[1] == "cx0"
         and len(t.findtext("d:dataTable", namespaces=ns).split(",")) == 8
     ]
     assert [float(x) for x in cx0[0].findtext("d:dataTable", namespaces=ns).split(",")] == [

@@ -42,7 +42,8 @@ def test_any_payload_field_is_a_change(db, record):
     ingest_records(db, [record("CNα", 7.0)], message="first")
     for change in (
         {"uncertainty": 0.1, "uncertainty_kind": "sigma"},
-        {"grade": "printed"},
+        # a transcribed value's default method is as_published (another value): say it
+        {"grade": "printed", "method": "unknown"},
         {"note": "re-run"},
         {"rating": "B"},
         {"unit": "1/deg"},
@@ -58,7 +59,7 @@ def test_conflicting_values_for_one_key_are_an_error(db, record):
     c = record("Cmα", -4.55, test_number="#2")  # another test: another key
     with pytest.raises(
         IngestError,
-        match=r"1 conflicting value.*Cmα of DREV-ISL/reference at M 2 \(cfd test #1, about cg\): "
+        match=r"1 conflicting value.*Cmα of DREV-ISL/reference at M 2 \(cfd test #1, about cg, unknown\): "
         r"table2.toml, line 40 gives value=-4.52 but mine.csv, line 3 gives value=-4.5",
     ):
         ingest_records(db, [a, c, b], message="conflict")

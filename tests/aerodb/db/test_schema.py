@@ -6,11 +6,12 @@ import sqlite3
 
 import pytest
 
-from aerodb.db import ingest_records
 from aerodb.db.query import query
 from aerodb.db.schema import LATEST_VERSION, MIGRATIONS
-from aerodb.db.store import Database, open_db
+from aerodb.db.store import open_db
 from aerodb.errors import DatabaseConnectionError, DatabaseError, SchemaError
+
+from .legacy.writer import legacy_database, legacy_ingest
 
 
 def test_init_records_every_migration(db):
@@ -24,12 +25,15 @@ def test_init_records_every_migration(db):
 
 
 def test_migrating_an_old_database_keeps_its_data(db_url, record):
-    with Database.init(db_url, target=1) as old:
-        assert old.schema_version == 1
-        ingest_records(old, [record("CNα", 7.0)], message="written at v1")
-        old.execute("UPDATE coefficient_values SET note = 'v1 had no guards'")  # allowed at v1
+    # written as aerodb wrote it at v1 (the DDL from git history, no method column)
+    dialect, conn = legacy_database(db_url, version=1)
+    try:
+        legacy_ingest(dialect, conn, [record("CNα", 7.0)], message="written at v1")
+        dialect.execute(conn, "UPDATE coefficient_values SET note = 'v1 had no guards'")
+    finally:
+        conn.close()
     with pytest.raises(
-        SchemaError, match=r"has schema v1; this aerodb needs v2: run `aerodb init`"
+        SchemaError, match=r"has schema v1; this aerodb needs v3: run `aerodb init`"
     ):
         open_db(db_url)
     with open_db(db_url, create=True) as db:  # `aerodb init`
@@ -48,7 +52,7 @@ def test_a_newer_schema_is_refused(db_url):
             "VALUES (99, 'future', 'x')"
         )
     with pytest.raises(
-        SchemaError, match=r"schema v99, newer than this aerodb \(v2\); upgrade aerodb"
+        SchemaError, match=r"schema v99, newer than this aerodb \(v3\); upgrade aerodb"
     ):
         open_db(db_url)
     with pytest.raises(SchemaError, match="newer than this aerodb"):

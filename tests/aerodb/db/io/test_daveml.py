@@ -67,7 +67,7 @@ def test_altered_value_fails_checkdata(tmp_path, grid_records):
     text = p.read_text()
     last = repr(recs[-1].value)  # the last point is a check shot
     p.write_text(text.replace(f", {last}</dataTable>", f", {recs[-1].value + 0.01!r}</dataTable>"))
-    with pytest.raises(CheckDataError, match=r"staticShot 't0001_cn point 12'.*checkData says"):
+    with pytest.raises(CheckDataError, match=r"staticShot 't0001_cn_unknown point 12'.*checkData says"):
         read_daveml(p)
     assert len(read_daveml(p, verify=False)) == len(recs)
 

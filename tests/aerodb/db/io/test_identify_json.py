@@ -50,9 +50,11 @@ def test_tests_and_pooled_become_records(tmp_path):
         ("#2", "Cmα"),
         ("#2", "Cmq+Cmα̇"),
         ("#1", "Cmα"),
-        ("pooled", "Cmα"),
-        ("pooled", "Cmq+Cmα̇"),
+        ("pooled{#1,#2}", "Cmα"),
+        ("pooled{#1,#2}", "Cmq+Cmα̇"),
     ]
+    # no model named: the tests' method is unknown; the pool's is its mean
+    assert [r.method for r in recs] == ["unknown"] * 3 + ["pooled_mean"] * 2
     cma, cmq = recs[0], recs[1]
     assert (cma.value, cma.uncertainty, cma.uncertainty_kind, cma.ci95_low, cma.ci95_high) == (
         -4.550,
@@ -82,8 +84,9 @@ def test_ingest_twice_is_idempotent(db):
     recs = records_from_identify(RESULT, **CASE)
     assert ingest_records(db, recs, message="identify").n_added == 5
     assert not ingest_records(db, records_from_identify(RESULT, **CASE), message="again").created
-    df = query(db, coefficient="cmq_plus_cmadot", test_number="pooled")
+    df = query(db, coefficient="cmq_plus_cmadot", test_number="#2,#1")  # the set of tests
     assert list(df["value"]) == [-37.2]
+    assert list(df["test_number"]) == ["pooled{#1,#2}"]
 
 
 @pytest.mark.parametrize(
@@ -138,11 +141,14 @@ def test_per_test_names_and_labels_reach_the_pooled_estimate():
     recs = records_from_identify(RESULT, **CASE, tests=tests)
     assert {r.source.facility for r in recs} == {"rig (SYNTHETIC)"}
     assert {r.note for r in recs} == {"rendered"}
+    # labelled SYNTHETIC: rendered recordings, stored as synthetic, pooled value too
+    assert {r.source.kind for r in recs} == {"synthetic"}
     # one test not labelled so: the pooled value keeps the common facility
     recs = records_from_identify(RESULT, **CASE, tests={"#2": {"name": "test 2"}})
     by = {(r.source.test_number, r.coefficient): r for r in recs}
     assert ("test 2", "Cmα") in by and ("#2", "Cmα") not in by
-    assert by[("pooled", "Cmα")].source.facility == CASE["facility"]
+    pooled = by[("pooled{#1,test 2}", "Cmα")]
+    assert pooled.source.facility == CASE["facility"] and pooled.source.kind == "wind_tunnel"
 
 
 def test_software_comes_from_the_result():

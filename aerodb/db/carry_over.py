@@ -1,0 +1,204 @@
+"""Carry current values over to schema v3's identity (run by migration 3, in its transaction).
+
+Schema v3 makes a value's *method* part of its key, stores values from rendered
+recordings as source kind ``synthetic`` and names the tests of a pooled value
+in its test number (``pooled{#2,#3}``).  Values stored before v3 have none of
+this.  :func:`carry_over` makes one commit (kind ``migrate``) that closes every
+current value whose new identity can be inferred from what is stored and adds
+it again, with the same payload, under the new key:
+
+* **method** (:func:`infer_method`): a transcribed value (grade ``printed``
+  or ``digitised``) is ``as_published``; a computed CFD value stored by the
+  sweep adapter (software ``... (cfd_postproc)``) is ``profile_method`` when
+  its program or note says "profile method", else ``surface_integration``; a
+  test number ``pooled``/``joint`` is ``pooled_mean``/``joint_fit``; an
+  identified test whose parameters name its model (``model`` or
+  ``method.model``: ``planar``/``epicyclic``) is ``planar_fit``/``epicyclic_fit``.
+  Anything else stays ``unknown`` (and keeps its key).
+* **source kind**: a ``wind_tunnel`` value whose facility or note says
+  ``SYNTHETIC`` becomes ``synthetic``.
+* **tests pooled**: a ``pooled``/``joint`` value's tests are the single-test
+  values of the same configuration, condition, coefficient, moment reference
+  and source (but the test number) whose input files are all among the pooled
+  value's input files (the adapters give a pooled value the union of its tests'
+  files); when they are found (and agree with a stored ``n_tests``) the test
+  number becomes ``pooled{...}``/``joint{...}``, else it stays as it was.
+
+Versions of earlier commits are left exactly as committed (history is never
+rewritten; their keys and the commit ids stay valid).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Mapping
+from typing import Any
+
+from aerodb.db import schema
+from aerodb.db import vocabulary as voc
+from aerodb.db.records import SOURCE_FIELDS, digest, record_key
+from aerodb.db.store import Commit, Database, WriteTransaction
+
+__all__ = ["MESSAGE", "carry_over", "infer_method"]
+
+MESSAGE = (
+    "schema v3: the method, the synthetic source kind and the tests of pooled values "
+    "become part of each value's identity (inferred from the stored values)"
+)
+"""Message of the carry-over commit."""
+AUTHOR = "aerodb init"
+_LEGACY_POOLED = {"pooled": "pooled_mean", "joint": "joint_fit"}
+_MODELS = {"planar": "planar_fit", "epicyclic": "epicyclic_fit"}
+
+
+def _params(text: str | None) -> dict[str, Any]:
+    try:
+        out = json.loads(text or "{}")
+    except json.JSONDecodeError:
+        return {}
+    return out if isinstance(out, dict) else {}
+
+
+def infer_method(
+    *,
+    kind: str,
+    program: str,
+    test_number: str,
+    grade: str,
+    note: str,
+    software: str,
+    parameters: Mapping[str, Any],
+) -> str:
+    """The method of a value stored before schema v3 (see the module docstring)."""
+    if grade in ("printed", "digitised"):
+        return "as_published"
+    base = test_number.split("{", 1)[0]
+    if base in _LEGACY_POOLED:
+        return _LEGACY_POOLED[base]
+    if kind == "cfd":
+        if "(cfd_postproc)" not in (software or ""):
+            return "unknown"
+        text = f"{program} {note}".lower()
+        return "profile_method" if "profile method" in text else "surface_integration"
+    method = parameters.get("method")
+    model = method.get("model") if isinstance(method, Mapping) else None
+    model = model or parameters.get("model")
+    return _MODELS.get(model, "unknown") if isinstance(model, str) else "unknown"
+
+
+def _is_synthetic(kind: str, facility: str, note: str) -> bool:
+    return kind == "wind_tunnel" and ("SYNTHETIC" in facility or "SYNTHETIC" in note)
+
+
+_COLS = ", ".join(f"v.{c}" for c in schema.VALUE_COLUMNS)
+_SRC = ", ".join(f"s.{c}" for c in SOURCE_FIELDS)
+_NAMES = (*schema.VALUE_COLUMNS, *(f"s_{c}" for c in SOURCE_FIELDS), "software", "parameters")
+
+
+def _inputs(db: Database, pid: str | None) -> set[tuple[str, str]]:
+    if pid is None:
+        return set()
+    rows = db.execute(
+        "SELECT path, sha256 FROM provenance_inputs WHERE provenance_id = ?", (pid,)
+    ).fetchall()
+    return {(p, h) for p, h in rows}
+
+
+def _pooled_tests(db: Database, row: Mapping[str, Any]) -> tuple[str, ...] | None:
+    """The single tests a legacy pooled/joint value was computed from, or None."""
+    mine = _inputs(db, row["provenance_id"])
+    if not mine:
+        return None
+    cands = db.execute(
+        "SELECT DISTINCT s.test_number, v.provenance_id FROM coefficient_values v "
+        "JOIN sources s ON s.id = v.source_id "
+        "WHERE v.configuration_id = ? AND v.condition_id = ? AND v.coefficient = ? "
+        "AND s.kind = ? AND s.program = ? AND s.program_version = ? AND s.facility = ? "
+        "AND s.citation = ? AND s.test_number NOT IN (?, ?) AND s.test_number <> ?",
+        (
+            row["configuration_id"],
+            row["condition_id"],
+            row["coefficient"],
+            row["s_kind"],
+            row["s_program"],
+            row["s_program_version"],
+            row["s_facility"],
+            row["s_citation"],
+            "pooled",
+            "joint",
+            "",
+        ),
+    ).fetchall()
+    labels = set()
+    for label, pid in cands:
+        theirs = _inputs(db, pid)
+        if theirs and theirs <= mine and "{" not in label:
+            labels.add(label)
+    if not labels:
+        return None
+    n = _params(row["parameters"]).get("n_tests")
+    if isinstance(n, int) and n != len(labels):
+        return None
+    try:
+        return voc.canonical_test_set(labels)
+    except voc.VocabularyError:
+        return None
+
+
+def carry_over(db: Database, *, author: str = AUTHOR) -> Commit | None:
+    """Re-key the current pre-v3 values whose identity can be inferred; return the commit.
+
+    Runs inside the open migration transaction (it takes the write lock too);
+    ``None`` when nothing could be inferred (no commit is made).
+    """
+    db.dialect.lock_writes(db.conn)
+    tx = WriteTransaction(db, None)
+    rows = db.execute(
+        f"SELECT {_COLS}, {_SRC}, p.software, p.parameters FROM coefficient_values v "
+        "JOIN sources s ON s.id = v.source_id LEFT JOIN provenance p ON p.id = v.provenance_id "
+        "WHERE v.removed_seq IS NULL AND v.method IS NULL ORDER BY v.vid"
+    ).fetchall()
+    staged: dict[str, tuple[dict[str, Any], dict[str, Any], tuple[Any, ...] | None]] = {}
+    dropped: set[str] = set()
+    for raw in rows:
+        row = dict(zip(_NAMES, raw, strict=True))
+        src = {c: row[f"s_{c}"] for c in SOURCE_FIELDS}
+        method = infer_method(
+            kind=src["kind"],
+            program=src["program"],
+            test_number=src["test_number"],
+            grade=row["grade"],
+            note=row["note"],
+            software=row["software"] or "",
+            parameters=_params(row["parameters"]),
+        )
+        new_src = dict(src)
+        if _is_synthetic(src["kind"], src["facility"], row["note"]):
+            new_src["kind"] = "synthetic"
+        if src["test_number"] in _LEGACY_POOLED:
+            tests = _pooled_tests(db, row)
+            if tests is not None:
+                new_src["test_number"] = voc.pooled_test_number(src["test_number"], tests)
+        new = {c: row[c] for c in schema.VALUE_COLUMNS}
+        new["method"] = method
+        dim = None
+        if new_src != src:
+            sid = digest("source", *(new_src[c] for c in SOURCE_FIELDS))
+            new["source_id"] = sid
+            dim = (sid, *(new_src[c] for c in SOURCE_FIELDS))
+        new["key_digest"] = record_key(new)
+        if new["key_digest"] == row["key_digest"]:
+            continue  # nothing inferred: the value keeps its key
+        if new["key_digest"] in staged:
+            dropped.add(new["key_digest"])  # two old values would become one: keep both as they are
+            continue
+        staged[new["key_digest"]] = (row, new, dim)
+    taken = tx.current([k for k in staged if k not in dropped])
+    for key, (row, new, dim) in staged.items():
+        if key in dropped or key in taken:
+            continue
+        if dim is not None:
+            tx.add_dimension("sources", dim)
+        tx.close(int(row["vid"]), row["key_digest"], row["payload_digest"])
+        tx.insert(new)
+    return tx.finish(MESSAGE, author, kind="migrate")

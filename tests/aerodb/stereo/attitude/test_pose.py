@@ -17,7 +17,13 @@ from aerodb.stereo.attitude.pose import (
     kabsch,
     total_angle,
 )
-from aerodb.stereo.attitude.table import ATTITUDE_COLUMNS, pose_fit_table, table_rotations
+from aerodb.stereo.attitude.table import (
+    ATTITUDE_COLUMNS,
+    attitude_table,
+    pose_fit_table,
+    table_rotations,
+    tare,
+)
 from aerodb.stereo.geometry.rotations import mean_rotation
 
 
@@ -301,3 +307,44 @@ def test_angular_polar_planar_and_coning() -> None:
     assert cone.planarity == pytest.approx(1.0, abs=0.02)
     with pytest.raises(PoseError, match="at least 3 finite frames"):
         angular_polar([np.nan, 0.0, 1.0], [0.0, 0.0, np.nan])
+
+
+def test_tare_of_a_table_equals_the_tare_of_the_fit(
+    layout: MarkerLayout, rng: np.random.Generator
+) -> None:
+    """`tare(table, frames)` (what the CLI and `aerodb run` call) re-expresses a table in
+    the axes of the model at rest: the same as taring the fit itself, and the truth."""
+    world = Rotation.from_euler("xyz", [-20, 35, 80], degrees=True)
+    origin = np.array([-0.1, 0.3, 0.9])
+    pitch = np.r_[np.zeros(40), 1.2 * np.sin(np.linspace(0, 4 * np.pi, 160))]
+    att = Rotation.from_euler("ZYX", np.stack([0 * pitch, pitch, 0 * pitch], 1), degrees=True)
+    pts = _observe(layout, world * att, origin + np.zeros((200, 3)))
+    pts += rng.normal(scale=5e-6, size=pts.shape)
+    fit = fit_pose(layout, pts)
+    raw = pose_fit_table(fit, fps=1000.0, frame=np.arange(100, 300))
+    raw.attrs["source"] = "test"
+    tared = tare(raw, (100, 140))  # pair frames, not row numbers
+    ref = pose_fit_table(
+        fit,
+        fps=1000.0,
+        frame=np.arange(100, 300),
+        tunnel=TunnelFrame.from_reference_pose(fit.rotation, fit.centre_m, slice(0, 40)),
+    )
+    np.testing.assert_allclose(tared[list(ATTITUDE_COLUMNS)].to_numpy(float),
+                               ref[list(ATTITUDE_COLUMNS)].to_numpy(float), atol=1e-12)
+    np.testing.assert_allclose(tared.pitch_deg, pitch, atol=0.01)
+    assert tared.attrs["source"] == "test" and tared.attrs["tare_frames"] == [100, 140]
+    with pytest.raises(PoseError, match="no tracked frame"):
+        tare(raw, (0, 100))
+
+
+def test_attitude_table_from_arrays_defaults_and_shapes() -> None:
+    """A motion known exactly (no fit) makes a table: NaN residual, no flags."""
+    rot = Rotation.from_euler("ZYX", [[0.0, 1.0, 0.0], [0.0, 2.0, 0.0]], degrees=True)
+    table = attitude_table(rot.as_matrix(), np.zeros((2, 3)), t_s=[0.0, 0.5])
+    assert table.pitch_deg.tolist() == pytest.approx([1.0, 2.0])
+    assert np.isnan(table["rms_m"]).all() and (table["flags"] == 0).all()
+    with pytest.raises(PoseError, match=r"\(F, 3, 3\) rotations"):
+        attitude_table(rot.as_matrix(), np.zeros((3, 3)), t_s=[0.0, 0.5])
+    with pytest.raises(PoseError, match="flags must have 2 entries"):
+        attitude_table(rot.as_matrix(), np.zeros((2, 3)), t_s=[0.0, 0.5], flags=[0])

@@ -29,3 +29,26 @@ def test_bad_files(tmp_path):
         read_image(bad)
     with pytest.raises(ValueError, match="need a .tif/.tiff name"):
         write_image(tmp_path / "x.png", np.zeros((2, 2), np.uint16))
+
+
+def test_one_decoder_for_stills_and_sequence_frames(tmp_path):
+    """A colour still is converted to luminance (601 weights, as Pillow's "L"); the same
+    file as a recording frame is refused (a frame's grey levels are the camera's)."""
+    from PIL import Image
+
+    from aerodb.errors import RecordingHeaderError
+    from aerodb.stereo.recordings import ImageSequence
+    from aerodb.stereo.recordings.images import decode_image
+
+    rgb = np.zeros((4, 5, 3), np.uint8)
+    rgb[..., 0], rgb[..., 1], rgb[..., 2] = 200, 100, 50
+    path = tmp_path / "c.png"
+    Image.fromarray(rgb).save(path)
+    grey, bits = decode_image(path)
+    expect = round(0.299 * 200 + 0.587 * 100 + 0.114 * 50)  # 124.25 -> 124
+    assert bits == 8 and grey.shape == (4, 5) and (grey == expect).all()
+    assert (read_image(path) == grey).all()
+    with pytest.raises(RecordingHeaderError, match="colour image"):
+        decode_image(path, colour="reject")
+    with pytest.raises(RecordingHeaderError, match="expected one grey-level frame"):
+        ImageSequence([path], fps=10.0).frame(0)

@@ -150,3 +150,33 @@ def test_pair_mismatches_name_both_files_and_values(tmp_path: Path, frames: np.n
     )
     with pytest.raises(RecordingMismatchError, match="every 1 and every 3 frames"):
         RecordingPair.from_frame_numbers(cam1, stepped)
+
+
+def test_the_registry_names_every_format_and_loads_its_reader():
+    from aerodb.stereo.recordings import available_recording_formats, recording_format
+    from aerodb.stereo.recordings.imageseq import ImageSequence, MultiPageTiff
+    from aerodb.stereo.recordings.mraw import MrawRecording
+
+    by_name = {f.name: f.load() for f in available_recording_formats()}
+    assert by_name == {
+        "mraw": MrawRecording,
+        "multipage-tiff": MultiPageTiff,
+        "image-sequence": ImageSequence,
+    }
+    assert recording_format("x/run.CIHX").name == "mraw"
+    assert recording_format("x/cam1_*.tif").name == "image-sequence"
+    assert recording_format("x/stack.tiff").name == "multipage-tiff"
+
+
+def test_the_base_module_imports_no_format():
+    """recordings.base is what every format imports; it must not import them back."""
+    import ast
+    from pathlib import Path
+
+    import aerodb.stereo.recordings.base as base
+
+    tree = ast.parse(Path(base.__file__).read_text(encoding="utf-8"))
+    names = {
+        n.module for n in ast.walk(tree) if isinstance(n, ast.ImportFrom) and n.module
+    }
+    assert not {m for m in names if m.startswith("aerodb.stereo.recordings")}

@@ -11,7 +11,13 @@ import concurrent.futures as cf
 import numpy as np
 import pytest
 
-from aerodb.identify import ModelReference, cm_alpha_from_b, cm_q_from_a, identify, read_attitude_record
+from aerodb.identify import (
+    ModelReference,
+    cm_alpha_from_b,
+    cm_q_from_a,
+    identify,
+    read_attitude_record,
+)
 from aerodb.stereo.attitude.layout import read_layout
 from aerodb.stereo.attitude.table import write_attitude
 from aerodb.stereo.calibration.calibfile import load_calibration

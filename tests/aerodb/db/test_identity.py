@@ -30,11 +30,11 @@ from aerodb.errors import VocabularyError
 
 from .identity_data import (
     CM_ALPHA_CG,
-    D,
     PROFILE_FACTOR,
     SYNTHETIC_FACILITY,
     TESTS,
     X_CG,
+    D,
     cm_alpha_base,
     identify_document,
     sweep_document,

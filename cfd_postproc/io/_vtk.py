@@ -33,6 +33,8 @@ import contextlib
 import logging
 import os
 import re
+import sys
+import tempfile
 import warnings
 import zlib
 from collections.abc import Iterator
@@ -95,9 +97,40 @@ def _silence_vtk_stderr() -> None:
 
 
 @contextlib.contextmanager
+def _stderr_to_log(path: str | os.PathLike[str]) -> Iterator[None]:
+    """Capture what C libraries below VTK (CGNS/ADF, HDF5) print on file descriptor 2
+    during the block and log it; process-wide while it lasts.
+    """
+    try:
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no usable stderr: nothing to capture
+        yield
+        return
+    with tempfile.TemporaryFile() as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield
+        finally:
+            try:
+                sys.stderr.flush()
+            except (OSError, ValueError):
+                pass
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            for line in tmp.read().decode("utf-8", "replace").splitlines():
+                if line.strip():
+                    log.warning("%s: %s", path, line.strip())
+
+
+@contextlib.contextmanager
 def vtk_reading(path: str | os.PathLike[str], what: str) -> Iterator[None]:
     """Run a VTK read: its warnings and errors go to the ``cfd_postproc.io.vtk`` logger,
     an error (or any exception of the read) becomes a :class:`FormatError`.
+
+    VTK's own logger is switched off for stderr, and what the C libraries below
+    it print on file descriptor 2 during the read is logged too.
 
     Parameters
     ----------
@@ -111,7 +144,7 @@ def vtk_reading(path: str | os.PathLike[str], what: str) -> Iterator[None]:
     _silence_vtk_stderr()
     catcher = pv.VtkErrorCatcher(raise_errors=False, send_to_logging=False)
     failure: BaseException | None = None
-    with warnings.catch_warnings(record=True) as caught:
+    with warnings.catch_warnings(record=True) as caught, _stderr_to_log(path):
         warnings.simplefilter("always")
         with catcher:
             try:
@@ -130,6 +163,52 @@ def vtk_reading(path: str | os.PathLike[str], what: str) -> Iterator[None]:
         first = (catcher.error_events[0].alert if catcher.error_events else str(failure))
         raise FormatError(path, f"{what} failed: {first.strip()[:300]}",
                           check="VTK reader") from failure
+
+
+def trial_read(path: str | os.PathLike[str], what: str, read: Any,
+               timeout: float = 300.0) -> None:
+    """Run ``read()`` once in a forked child first: a reader that crashes (segfault,
+    abort) or hangs on a damaged file then costs the child, not the caller, and
+    the caller gets a :class:`FormatError` naming the signal.
+
+    For readers whose file format cannot be checked here (CGNS: ADF and HDF5
+    internals).  Where ``fork`` is not available the read is not tried first.
+    """
+    if not hasattr(os, "fork"):  # pragma: no cover - Windows
+        return
+    import signal
+    import time
+
+    sys.stdout.flush()
+    sys.stderr.flush()
+    pid = os.fork()
+    if pid == 0:  # the child: read, report by exit status only
+        code = 0
+        try:
+            devnull = os.open(os.devnull, os.O_WRONLY)
+            os.dup2(devnull, 2)
+            os.dup2(devnull, 1)
+            read()
+        except BaseException:  # the caller's own read reports Python errors
+            code = 3
+        os._exit(code)
+    deadline = time.monotonic() + timeout
+    while True:
+        done, status = os.waitpid(pid, os.WNOHANG)
+        if done:
+            break
+        if time.monotonic() > deadline:
+            os.kill(pid, signal.SIGKILL)
+            os.waitpid(pid, 0)
+            raise FormatError(path, f"{what} did not finish within {timeout:g} s on this "
+                              "file (a damaged file makes it loop)", check="VTK trial read")
+        time.sleep(0.005)
+    if os.WIFSIGNALED(status):
+        sig = os.WTERMSIG(status)
+        name = signal.Signals(sig).name if sig in signal.Signals.__members__.values() else sig
+        raise FormatError(path, f"{what} crashes on this file ({name}): the file is damaged",
+                          check="VTK trial read",
+                          hint="re-export the file; VTK's reader cannot read it safely")
 
 
 # ----------------------------------------------------------------- helpers

@@ -35,12 +35,19 @@ from typing import Any
 
 import numpy as np
 
-from ..errors import CfdPostprocError, FormatError, MissingFieldError, NonFiniteDataError
+from ..errors import (
+    CfdPostprocError,
+    CountMismatchError,
+    FormatError,
+    MissingFieldError,
+    NonFiniteDataError,
+)
 from ..surface import SourceInfo, Surface
 from ._common import (
     AREA_LIMIT,
     COORDINATE_LIMIT,
     PRESSURE_LIMIT,
+    VALUE_LIMIT,
     check_bounds,
     check_file,
     unknown_patch_error,
@@ -117,6 +124,25 @@ def read_cff_zones(path: str | os.PathLike[str]) -> dict[str, Any]:
     return {"zones": zones, "settings": settings, "c0": c0}
 
 
+def _h5_face_values(dat: Path, field: str) -> np.ndarray | None:
+    """All face values of ``field`` in a ``.dat.h5`` (every section, by face id), read
+    and decompressed by h5py, which raises on a truncated file or a damaged chunk;
+    None when the data file has no such face field.
+    """
+    h5py = _h5()
+    try:
+        with h5py.File(dat, "r") as f:
+            grp = f.get(f"results/1/phase-1/faces/{field}")
+            if grp is None:
+                return None
+            keys = sorted(grp, key=lambda k: int(k) if k.isdigit() else 0)
+            return np.concatenate([np.asarray(grp[k][()], dtype=np.float64).ravel()
+                                   for k in keys])
+    except Exception as exc:  # OSError (truncated), decompression and h5py errors
+        raise FormatError(dat, f"the Fluent CFF data file is damaged ({type(exc).__name__}: "
+                          f"{exc})", check="HDF5 integrity") from exc
+
+
 def read_cff(
     path: str | os.PathLike[str],
     *,
@@ -163,6 +189,16 @@ def read_cff(
         if any(w not in zones for w in wanted):
             raise unknown_patch_error(str(p), wanted, list(zones))
     field = pressure_field or "SV_P"
+    # VTK's reader gives zeros or garbage for a truncated or damaged data file:
+    # the values are read with h5py first (which checks) and compared below
+    h5_values = _h5_face_values(dat, field)
+    if h5_values is not None:
+        if not np.isfinite(h5_values).all():
+            k = int(np.flatnonzero(~np.isfinite(h5_values))[0])
+            raise NonFiniteDataError(f"{dat}: face field {field!r} has NaN or inf (face id "
+                                     f"{k + 1}); the solver diverged or the file is damaged")
+        check_bounds(h5_values, PRESSURE_LIMIT if field == "SV_P" else VALUE_LIMIT, dat,
+                     f"face field {field!r}", kinds="pressure bound, Pa")
     with vtk_reading(p, "VTK's FLUENT CFF reader"):
         reader = pv.FLUENTCFFReader(str(p))
         reader.reader.ReadFacesOn()
@@ -181,6 +217,16 @@ def read_cff(
             raise MissingFieldError(
                 f"{p}: face zone {n!r} has no {field!r}; arrays: {', '.join(b.cell_data.keys())}"
             )
+        _, lo, hi = zones[n]
+        if h5_values is not None:
+            mine = h5_values[lo - 1 : hi] if 1 <= lo <= hi <= h5_values.size else None
+            theirs = np.asarray(b.cell_data[field], dtype=np.float64)
+            if mine is None or mine.shape != theirs.shape or not np.array_equal(
+                    mine.astype(np.float32), theirs.astype(np.float32)):
+                raise CountMismatchError(
+                    dat, f"face zone {n!r} (face ids {lo}..{hi}): VTK's {field!r} values differ "
+                    f"from the HDF5 data ({theirs.size} vs "
+                    f"{0 if mine is None else mine.size} values)", check="VTK cross-check")
         blocks.append((n, b))
 
     op = settings.get("operating-pressure")

@@ -86,6 +86,72 @@ def read_boundary(path: str | os.PathLike[str]) -> dict[str, str]:
     return {n: t for n, (t, _) in _boundary_entries(path).items()}
 
 
+_BTOKEN_RE = re.compile(r'"[^"]*"|[{}();]|[^\s{}();]+')
+
+
+def _check_boundary_syntax(p: Path, text: str) -> None:
+    """The structure of a boundary file (VTK's OpenFOAM reader crashes on a damaged one):
+    ``N ( name { key value; ... } ... )`` with N entries, balanced braces, every
+    entry with ``type``, integer ``nFaces`` and ``startFace``, the patches
+    contiguous (each starts where the previous one ends).
+    """
+    toks = _BTOKEN_RE.findall(text)
+    k = 0
+
+    def fail(msg: str) -> FormatError:
+        return FormatError(p, msg, check="boundary file syntax",
+                           hint="the boundary file is damaged: re-run blockMesh or copy it again")
+
+    if k >= len(toks) or not toks[k].isdigit():
+        raise fail("the patch list must start with its count")
+    n = int(toks[k])
+    k += 1
+    if k >= len(toks) or toks[k] != "(":
+        raise fail("'(' expected after the patch count")
+    k += 1
+    starts: list[tuple[str, int, int]] = []
+    for _ in range(n):
+        if k + 1 >= len(toks) or toks[k] in "{}();" or toks[k + 1] != "{":
+            raise fail(f"'<patch name> {{' expected, found {' '.join(toks[k:k + 2])[:40]!r}")
+        name = toks[k]
+        k += 2
+        entry: dict[str, list[str]] = {}
+        while k < len(toks) and toks[k] != "}":
+            key = toks[k]
+            if key in "{}();":
+                raise fail(f"patch {name!r}: a keyword expected, found {key!r}")
+            k += 1
+            vals: list[str] = []
+            depth = 0
+            while k < len(toks) and (toks[k] != ";" or depth):
+                if toks[k] in "({":
+                    depth += 1
+                elif toks[k] in ")}":
+                    depth -= 1
+                    if depth < 0:
+                        raise fail(f"patch {name!r}: unbalanced {toks[k]!r}")
+                vals.append(toks[k])
+                k += 1
+            k += 1
+            entry[key] = vals
+        if k >= len(toks):
+            raise fail(f"patch {name!r} is not closed")
+        k += 1
+        nf, sf = entry.get("nFaces", []), entry.get("startFace", [])
+        if "type" not in entry:
+            raise fail(f"patch {name!r} has no type")
+        if len(nf) != 1 or not nf[0].isdigit() or len(sf) != 1 or not sf[0].isdigit():
+            raise fail(f"patch {name!r} needs integer nFaces and startFace")
+        starts.append((name, int(sf[0]), int(nf[0])))
+    if k >= len(toks) or toks[k] != ")" or len(toks) != k + 1:
+        raise CountMismatchError(p, f"the boundary file declares {n} patches and holds "
+                                 "another number of entries", check="declared count")
+    for (a, sa, na), (b, sb, _) in zip(starts, starts[1:], strict=False):
+        if sb != sa + na:
+            raise CountMismatchError(p, f"patch {b!r} starts at face {sb}, {a!r} ends at "
+                                     f"{sa + na}", check="declared count")
+
+
 def _boundary_entries(path: str | os.PathLike[str]) -> dict[str, tuple[str, int | None]]:
     """Patch name -> (type, nFaces or None) from a boundary file."""
     p = Path(path)
@@ -96,6 +162,7 @@ def _boundary_entries(path: str | os.PathLike[str]) -> dict[str, tuple[str, int 
     if start >= 0:
         close = text.find("}", start)
         text = text[close + 1 :]
+    _check_boundary_syntax(p, text)
     out: dict[str, tuple[str, int | None]] = {}
     for m in _ENTRY_RE.finditer(text):
         t = _TYPE_RE.search(m.group(2))

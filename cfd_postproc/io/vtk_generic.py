@@ -49,7 +49,8 @@ from ._common import (
     choose_time,
     unknown_patch_error,
 )
-from ._vtk import validate_tecplot, validate_vtk_file, vtk_reading
+from ._ensight import validate_ensight
+from ._vtk import trial_read, validate_tecplot, validate_vtk_file, vtk_reading
 
 __all__ = [
     "PRESSURE_NAMES",
@@ -360,7 +361,8 @@ def read_cgns(
 
     p = check_file(path)
     factor, kind, offset, meta = _generic_kind(operating_pressure, rho_inf, str(p))
-    with vtk_reading(p, "the CGNS reader"):
+
+    def read() -> tuple[Any, list[str], list[str]]:
         reader = pv.CGNSReader(str(p))
         reader.load_boundary_patch = True
         reader.enable_all_bases()
@@ -370,8 +372,13 @@ def read_cgns(
         times = list(getattr(reader, "time_values", []) or [])
         if times:
             reader.set_active_time_value(choose_time(times, time, str(p)))
-        data = reader.read()
-        bases, families = list(reader.base_array_names), list(reader.family_array_names)
+        return reader.read(), list(reader.base_array_names), list(reader.family_array_names)
+
+    # the CGNS library aborts or crashes on some damaged ADF/HDF5 files, whose
+    # internals are not checked here: a forked child reads the file first
+    trial_read(p, "the CGNS reader", read)
+    with vtk_reading(p, "the CGNS reader"):
+        data, bases, families = read()
     blocks = [(n, b) for n, b in _cgns_patches(data)]
     internal = False
     if not blocks:
@@ -430,6 +437,7 @@ def read_ensight(
 
     p = check_file(path)
     factor, kind, offset, meta = _generic_kind(operating_pressure, rho_inf, str(p))
+    validate_ensight(p)  # VTK's reader loops or crashes on damaged counts
     with vtk_reading(p, "the EnSight reader"):
         reader = pv.EnSightReader(str(p))
         times = list(reader.time_values)

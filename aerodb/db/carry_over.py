@@ -32,12 +32,15 @@ from __future__ import annotations
 
 import json
 from collections.abc import Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from aerodb.db import schema
 from aerodb.db import vocabulary as voc
+from aerodb.db.commits import Commit, WriteTransaction
 from aerodb.db.records import SOURCE_FIELDS, digest, record_key
-from aerodb.db.store import Commit, Database, WriteTransaction
+
+if TYPE_CHECKING:  # annotations only: the store runs this module's data step
+    from aerodb.db.store import Database
 
 __all__ = ["MESSAGE", "carry_over", "infer_method"]
 

@@ -38,6 +38,7 @@ from typing import Any
 
 from aerodb.db import vocabulary as voc
 from aerodb.errors import IngestError, VocabularyError
+from cfd_postproc.digest import sha256_file
 
 __all__ = [
     "ACCEPTED_FIELDS",
@@ -81,15 +82,6 @@ def digest(*parts: object) -> str:
     over finite Python floats with ``-0.0`` made ``0.0``.
     """
     return hashlib.sha256(repr(parts).encode()).hexdigest()[:32]
-
-
-def sha256_file(path: str | Path) -> str:
-    """SHA-256 (hex) of a file's bytes."""
-    h = hashlib.sha256()
-    with open(path, "rb") as fh:
-        for block in iter(lambda: fh.read(1 << 20), b""):
-            h.update(block)
-    return h.hexdigest()
 
 
 def _text(value: object, name: str, *, required: bool = False) -> str:

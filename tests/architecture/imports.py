@@ -35,19 +35,34 @@ def _resolve(current: str, is_package: bool, node: ast.ImportFrom) -> str:
     return ".".join(base + ([node.module] if node.module else []))
 
 
+def _runtime_nodes(tree: ast.AST):
+    """Every node, leaving out the bodies of ``if TYPE_CHECKING:`` blocks."""
+    for node in ast.iter_child_nodes(tree):
+        if isinstance(node, ast.If) and (
+            (isinstance(node.test, ast.Name) and node.test.id == "TYPE_CHECKING")
+            or (isinstance(node.test, ast.Attribute) and node.test.attr == "TYPE_CHECKING")
+        ):
+            for child in node.orelse:  # an else branch does run
+                yield child
+                yield from _runtime_nodes(child)
+            continue
+        yield node
+        yield from _runtime_nodes(node)
+
+
 def imports(modules: dict[str, Path]) -> dict[str, set[str]]:
     """Module → the project modules it imports (anywhere in the file, functions included).
 
     ``from a.b import c`` counts as an import of ``a.b.c`` when that is a module,
-    else of ``a.b``; imports under ``if TYPE_CHECKING:`` count too (they are
-    still a dependency of the code's meaning).
+    else of ``a.b``.  Imports under ``if TYPE_CHECKING:`` are left out: they
+    name types for annotations and never run.
     """
     graph: dict[str, set[str]] = {}
     for name, path in modules.items():
         tree = ast.parse(path.read_text(encoding="utf-8"), str(path))
         deps: set[str] = set()
         is_pkg = path.name == "__init__.py"
-        for node in ast.walk(tree):
+        for node in _runtime_nodes(tree):
             if isinstance(node, ast.Import):
                 targets = [a.name for a in node.names]
             elif isinstance(node, ast.ImportFrom):

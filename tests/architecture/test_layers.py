@@ -76,7 +76,7 @@ def test_cfd_postproc_knows_nothing_of_aerodb(graph):
 
 def test_the_checker_sees_a_violation_and_a_circle():
     """The checks can fail: an upward import and a circle made up by hand are caught."""
-    g = {"aerodb.stereo.geometry.camera": {"aerodb.stereo.tracking.track"},
-         "aerodb.stereo.tracking.track": {"aerodb.stereo.geometry.camera"}}
-    assert cycles(g) == [["aerodb.stereo.geometry.camera", "aerodb.stereo.tracking.track"]]
-    assert rank(unit("aerodb.stereo.tracking.track")) > rank(unit("aerodb.stereo.geometry.camera"))
+    g = {"aerodb.stereo.geometry.camera": {"aerodb.stereo.tracking.chunk"},
+         "aerodb.stereo.tracking.chunk": {"aerodb.stereo.geometry.camera"}}
+    assert cycles(g) == [["aerodb.stereo.geometry.camera", "aerodb.stereo.tracking.chunk"]]
+    assert rank(unit("aerodb.stereo.tracking.chunk")) > rank(unit("aerodb.stereo.geometry.camera"))

@@ -36,7 +36,7 @@ from aerodb.db.records import (
     record_from_row,
     record_to_row,
 )
-from aerodb.errors import RecordFileError
+from aerodb.errors import ArgumentError, RecordFileError
 
 __all__ = ["format_csv", "read_csv", "write_csv"]
 
@@ -143,11 +143,11 @@ def format_csv(
     extra_cols: list[str] = []
     if extra is not None:
         if len(extra) != len(recs):
-            raise ValueError("extra must have one entry per record")
+            raise ArgumentError("extra must have one entry per record")
         for e in extra:
             for k in e:
                 if not k.startswith("db_"):
-                    raise ValueError(f"extra column {k!r} must start with db_")
+                    raise ArgumentError(f"extra column {k!r} must start with db_")
                 if k not in extra_cols:
                     extra_cols.append(k)
     buf = io.StringIO()

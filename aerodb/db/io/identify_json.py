@@ -92,18 +92,16 @@ def _quantity(
             f"{where}: {name} has no value (null: the identification could not compute it); "
             "leave the quantity out, or ingest without this estimate"
         )
+    bad = IngestError(f"{where}: {name} must be a number or {{value, sigma, ci95: [low, high]}}")
+    if ci is not None and (not isinstance(ci, list | tuple) or len(ci) != 2):
+        raise bad
     try:
         value = float(value)
         sigma = None if sigma is None else float(sigma)
-        if ci is not None:
-            if len(ci) != 2:
-                raise ValueError
-            # an interval that could not be computed (NaN → null) is no interval
-            ci = None if None in ci else [float(ci[0]), float(ci[1])]
+        # an interval that could not be computed (NaN → null) is no interval
+        ci = None if ci is None or None in ci else [float(ci[0]), float(ci[1])]
     except (TypeError, ValueError, IndexError, KeyError):
-        raise IngestError(
-            f"{where}: {name} must be a number or {{value, sigma, ci95: [low, high]}}"
-        ) from None
+        raise bad from None
     for x in (value, sigma, *(ci or [])):
         if x is not None and not math.isfinite(x):
             raise IngestError(

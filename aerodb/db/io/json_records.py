@@ -23,7 +23,7 @@ from typing import Any
 
 from aerodb.db.io._text import load_json
 from aerodb.db.records import CoefficientRecord, record_from_row, record_to_row
-from aerodb.errors import RecordFileError
+from aerodb.errors import ArgumentError, RecordFileError
 
 __all__ = ["FORMAT", "read_json", "records_to_json", "write_json"]
 
@@ -47,7 +47,7 @@ def records_to_json(
         if extra is not None:
             for k, v in extra[i].items():
                 if not k.startswith("db_"):
-                    raise ValueError(f"extra key {k!r} must start with db_")
+                    raise ArgumentError(f"extra key {k!r} must start with db_")
                 row[k] = v
         out.append(row)
     return {"format": FORMAT, "format_version": FORMAT_VERSION, **(meta or {}), "records": out}

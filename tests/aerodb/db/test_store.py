@@ -195,7 +195,7 @@ def test_verify_detects_tampering(db_url, record):
 
 def test_clock_stepping_back_keeps_times_monotonic(db, record, monkeypatch):
     c1 = ingest_records(db, [record("CNα", 7.0)], message="one").commit
-    import aerodb.db.store as store
+    import aerodb.db.commits as store  # where the commit time is taken
 
     class Past(datetime):
         @classmethod

@@ -220,6 +220,12 @@ def run_miro(
                      "cm_alpha": pooled["cm_alpha"].to_dict(), "cm_q": pooled["cm_q"].to_dict(),
                      "inputs": {k: v for r in results for k, v in r.inputs.items()},
                      "parameters": {"n_tests": len(results), "method": "mean of the tests"}})
+    if joint is not None:  # the joint fit the report shows is stored too (issue 16)
+        jd = joint.to_dict()
+        rows.append({"name": "joint", "flow": flow, "cm_alpha": jd["cm_alpha"],
+                     "cm_q": jd["cm_q"],
+                     "inputs": {k: v for r in results for k, v in r.inputs.items()},
+                     "parameters": {"n_tests": len(results), "method": jd["method"]}})
     synthetic = any(r.test.is_synthetic for r in results)
     records = miro_records(case.cfd, case.miro_variant, rows, synthetic=synthetic)
     return MiroResult(results, pooled, joint, table, records, flow, ref)

@@ -60,7 +60,7 @@ def test_synthetic_test_is_identified_stored_and_reported(tmp_path):
     got = res.miro.tests[0].identification["cm_alpha"].value
     assert got == pytest.approx(truth, rel=5e-3)
     with open_db(db) as d:
-        df = query(d, coefficient="Cmα", source_kind="wind_tunnel")
+        df = query(d, coefficient="Cmα", source_kind="synthetic")
     row = df[df["test_number"] == "#2"]
     assert len(row) == 1 and row["value"].iloc[0] == pytest.approx(got)
     assert "SYNTHETIC" in row["facility"].iloc[0]
@@ -98,7 +98,7 @@ def test_synthetic_test_is_identified_stored_and_reported(tmp_path):
                               str(case), "-m", "by hand"])
     assert res.exit_code == 0, res.output
     with open_db(db) as d:
-        df = query(d, source_kind="wind_tunnel")
+        df = query(d, source_kind="synthetic")
     assert sorted(df["test_number"]) == ["#2", "#2"]  # Cmα and Cmq+Cmα̇, no "2"
     assert set(df["facility"]) == {SYNTHETIC_FACILITY} and set(df["note"]) == {SYNTHETIC_NOTE}
     row = df[df["coefficient"] == "Cmα"].iloc[0]

@@ -688,7 +688,7 @@ def export_cmd(
 ) -> None:
     """Write the values as of a commit to CSV, JSON or DAVE-ML (tables, provenance, checkData).
 
-    Every format reads back with ``aerodb ingest`` (DAVE-ML: .dml or .xml).  The
+    Every format reads back with ``aerodb ingest`` (DAVE-ML: .daveml, .dml or .xml).  The
     filters of ``query`` choose what is written; every format carries each
     value's method, test and moment reference (DAVE-ML: in the table's varID,
     name and metadata).

@@ -11,6 +11,7 @@ module                    format                                  direction
 :mod:`.sweep_json`        ``cfd-postproc sweep --json`` results   read (adapter)
 ========================  =====================================  ==================
 
+:data:`FORMATS` is the registry (name, files, reader, extensions);
 :func:`read_records` picks the reader by file suffix and, for JSON, by content:
 an ``aerodb.records`` document, a CFD sweep (self-describing) or an
 identification result (which needs the configuration it was measured on:
@@ -19,7 +20,9 @@ identification result (which needs the configuration it was measured on:
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable, Mapping
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -35,7 +38,9 @@ from aerodb.db.records import CoefficientRecord
 from aerodb.errors import RecordFileError
 
 __all__ = [
-    "READERS",
+    "FORMATS",
+    "record_format",
+    "RecordFormat",
     "ReferenceTable",
     "read_csv",
     "read_daveml",
@@ -50,20 +55,68 @@ __all__ = [
     "write_json",
 ]
 
-READERS: dict[str, Callable[[Path], list[CoefficientRecord]]] = {
-    ".csv": read_csv,
-    ".toml": lambda p: list(read_toml(p).records),
-    ".json": read_json,
-    ".dml": read_daveml,
-    ".xml": read_daveml,
-}
-"""Reader per file suffix (lower case)."""
+@dataclass(frozen=True)
+class RecordFormat:
+    """One entry of the registry of record files (the style of :mod:`cfd_postproc.io`).
+
+    Attributes
+    ----------
+    name : str
+        Format name (``aerodb export --format``).
+    description : str
+        Which files, one line.
+    reader : str
+        ``"module:function"`` inside :mod:`aerodb.db.io`; the function takes a
+        path and returns a list of :class:`~aerodb.db.records.CoefficientRecord`
+        (or a :class:`ReferenceTable`, whose records are taken).
+    extensions : tuple of str
+        File-name endings (lower case) that select the format.
+    """
+
+    name: str
+    description: str
+    reader: str
+    extensions: tuple[str, ...]
+
+    def load(self) -> Callable[[Path], Any]:
+        """The reader function."""
+        mod, func = self.reader.split(":")
+        return getattr(importlib.import_module(f"{__name__}.{mod}"), func)
+
+
+FORMATS: tuple[RecordFormat, ...] = (
+    RecordFormat("csv", "flat CSV, one value per line", "csv_records:read_csv", (".csv",)),
+    RecordFormat("toml", "TOML reference tables", "toml_tables:read_toml", (".toml",)),
+    RecordFormat("json", "aerodb.records JSON", "json_records:read_json", (".json",)),
+    RecordFormat(
+        "daveml", "DAVE-ML (AIAA S-119) gridded tables", "daveml:read_daveml",
+        (".daveml", ".dml", ".xml"),
+    ),
+)
+"""The registered record formats: what ``aerodb ingest`` reads and ``export`` writes."""
+
+
+
+def record_format(path: str | Path) -> RecordFormat:
+    """The registered format of a file, by its suffix.
+
+    Raises
+    ------
+    RecordFileError
+        An unknown suffix; the message lists the known ones.
+    """
+    ext = Path(path).suffix.lower()
+    for fmt in FORMATS:
+        if ext in fmt.extensions:
+            return fmt
+    known = ", ".join(e for f in FORMATS for e in f.extensions)
+    raise RecordFileError(path, f"unknown file type {Path(path).suffix!r}; expected one of {known}")
 
 
 def read_records(
     path: str | Path, *, identify: Mapping[str, Any] | None = None
 ) -> list[CoefficientRecord]:
-    """Read the records of a file, by its suffix (see :data:`READERS`) and JSON content.
+    """Read the records of a file, by its suffix (see :data:`FORMATS`) and JSON content.
 
     Parameters
     ----------
@@ -100,9 +153,5 @@ def read_records(
                         "or --model NAME --variant V",
                     )
                 return records_from_identify(path, **identify)
-    reader = READERS.get(path.suffix.lower())
-    if reader is None:
-        raise RecordFileError(
-            path, f"unknown file type {path.suffix!r}; expected one of {', '.join(sorted(READERS))}"
-        )
-    return reader(path)
+    out = record_format(path).load()(path)
+    return list(out.records) if isinstance(out, ReferenceTable) else out

@@ -101,3 +101,21 @@ def test_malformed_and_foreign_files(tmp_path):
     )
     with pytest.raises(CheckDataError, match=r"'mid': y = 5.0 from the table, checkData says 6.0"):
         verify_checkdata(foreign)
+
+
+def test_the_registry_reads_what_export_writes_under_daveml(tmp_path, grid_records):
+    """`export --out x.daveml` writes a file `ingest` reads (issue 19): the suffix is
+    registered, and an unknown one is refused naming the known suffixes."""
+    from aerodb.db.io import FORMATS, read_records, record_format
+    from aerodb.errors import RecordFileError
+
+    recs = grid_records[0]
+    p = tmp_path / "x.daveml"
+    write_daveml(recs, p)
+    assert read_records(p) == read_daveml(p)
+    assert record_format(tmp_path / "x.DAVEML").name == "daveml"
+    assert {e for f in FORMATS for e in f.extensions} >= {".csv", ".toml", ".json", ".daveml"}
+    bad = tmp_path / "x.xlsx"
+    bad.write_text("x")
+    with pytest.raises(RecordFileError, match=r"unknown file type '.xlsx'; expected .*\.daveml"):
+        read_records(bad)

@@ -14,6 +14,8 @@ f = 29.86 Hz; 2 deg amplitude, 0.1 deg white noise; 20 000 samples at 20 kHz):
 Prints the median of several runs of each (ours and the peer's alternate, so
 that both see the same load of the shared machine), and the ratio peer/ours.
 
+Goals (issue #20): one fit < 30 ms; the 1 000-resample bootstrap < 3 s.
+
 Run from the repository root (with the project installed, or ``PYTHONPATH=.``):
 ``python bench/bench_identify.py [--repeats N]``
 """
@@ -61,7 +63,7 @@ def median_times(fn_a, fn_b, repeats: int) -> tuple[float, float]:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--repeats", type=int, default=5, help="runs of the single fit")
-    ap.add_argument("--boot-repeats", type=int, default=3, help="runs of the bootstrap")
+    ap.add_argument("--boot-repeats", type=int, default=5, help="runs of the bootstrap")
     ap.add_argument("--n-boot", type=int, default=1000)
     args = ap.parse_args()
     t, y = signal()
@@ -86,7 +88,7 @@ def main() -> None:
     print(f"one fit, {N} samples (median of {args.repeats}):")
     print(f"  aerodb fit_planar           {1e3 * t_ours:9.1f} ms")
     print(f"  scipy curve_fit             {1e3 * t_peer:9.1f} ms")
-    print(f"  ratio curve_fit / aerodb    {t_peer / t_ours:9.2f}")
+    print(f"  ratio curve_fit / aerodb    {t_peer / t_ours:9.2f}   (goal: aerodb < 30 ms)")
 
     # bootstrap: identical resamples for both
     tau = ours.t - ours.t_ref_s
@@ -108,7 +110,7 @@ def main() -> None:
     print(f"bootstrap, {args.n_boot} refits of {N} samples (median of {args.boot_repeats}):")
     print(f"  aerodb (vectorised refits)  {tb_ours:9.2f} s")
     print(f"  scipy curve_fit loop        {tb_peer:9.2f} s")
-    print(f"  ratio curve_fit / aerodb    {tb_peer / tb_ours:9.2f}")
+    print(f"  ratio curve_fit / aerodb    {tb_peer / tb_ours:9.2f}   (goal: aerodb < 3 s)")
 
 
 if __name__ == "__main__":

@@ -19,6 +19,7 @@ once).
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -237,21 +238,102 @@ def _linear_start(tau: NDArray, y: NDArray, a: float, b: float) -> NDArray:
     return np.array([a, b, *coef])
 
 
-def _gradient(tau: NDArray, ys: NDArray, theta: NDArray) -> NDArray:
-    """Jᵀr of every row, without forming the (M, N, 5) Jacobian."""
-    a, b, c, s, off = _unpack(theta)
-    env = np.exp(a * tau)
-    ph = b * tau
-    es, ec = env * np.sin(ph), env * np.cos(ph)
-    r = ys - (off + c * es + s * ec)
-    tr = tau * r
-    out = np.empty((ys.shape[0], 5))
-    out[:, 0] = np.einsum("mn,mn->m", c * es + s * ec, tr)
-    out[:, 1] = np.einsum("mn,mn->m", c * ec - s * es, tr)
-    out[:, 2] = np.einsum("mn,mn->m", es, r)
-    out[:, 3] = np.einsum("mn,mn->m", ec, r)
+_SMALL_ANGLE = 1.0  # |x| up to which sin x, cos x come from their Taylor series
+_TAYLOR_TOL = 2.0**-56  # truncation error bound of those series (below one rounding)
+
+
+def _sin_cos_small(x: NDArray, sin_out: NDArray, cos_out: NDArray, x2: NDArray) -> None:
+    """Sine and cosine of small angles x [rad] by Horner's rule on their Taylor series.
+
+    numpy's sin and cos take ~15 ns a value, its exp ~1 ns: for the few
+    hundredths of a radian a bootstrap resample's B moves τ's phase, a short
+    polynomial is cheaper.  The series stops where the alternating remainder
+    |x|^{2K}/(2K)! is below 2⁻⁵⁶ of the result; past |x| = 1 numpy is used.
+    ``x2`` is scratch space of x's shape.
+    """
+    x_max = float(np.max(np.abs(x))) if x.size else 0.0
+    if x_max > _SMALL_ANGLE:
+        np.sin(x, out=sin_out)
+        np.cos(x, out=cos_out)
+        return
+    k = 2
+    while x_max ** (2 * k) / math.factorial(2 * k) > _TAYLOR_TOL:
+        k += 1
+    np.multiply(x, x, out=x2)
+    # cos x = Σ_{j<k} (−1)^j x^{2j}/(2j)!,  sin x = x Σ_{j<k} (−1)^j x^{2j}/(2j+1)!
+    np.multiply(x2, (-1) ** (k - 1) / math.factorial(2 * k - 2), out=cos_out)
+    np.multiply(x2, (-1) ** (k - 1) / math.factorial(2 * k - 1), out=sin_out)
+    for j in range(k - 2, -1, -1):
+        cos_out += (-1) ** j / math.factorial(2 * j)
+        sin_out += (-1) ** j / math.factorial(2 * j + 1)
+        if j:
+            cos_out *= x2
+            sin_out *= x2
+    sin_out *= x
+
+
+def _gradient(
+    tau: NDArray,
+    ys: NDArray,
+    theta: NDArray,
+    base: tuple[float, NDArray, NDArray] | None = None,
+    work: NDArray | None = None,
+) -> NDArray:
+    """Jᵀr of every row, without forming the (M, N, 5) Jacobian.
+
+    With eₛ = e^{Aτ} sin Bτ, e_c = e^{Aτ} cos Bτ and r = y − α0 − c eₛ − s e_c,
+    Jᵀr = (c Στeₛr + s Στe_c r, c Στe_c r − s Στeₛr, Σeₛr, Σe_c r, Σr): the
+    four sums of products come from one batched matrix product.  With
+    ``base = (B₀, sin B₀τ, cos B₀τ)`` the phase is B₀τ + (B − B₀)τ, its sine and
+    cosine by the angle sums with :func:`_sin_cos_small` of the second part.
+    ``work`` is scratch space of shape (8, ≥ M, N), reused between calls.
+    """
+    m, n = ys.shape
+    if work is None:
+        work = np.empty((8, m, n))
+    w = work[0:2, :m].transpose(1, 0, 2)  # (M, 2, N): eₛ, e_c
+    rr = work[2:4, :m].transpose(1, 0, 2)  # (M, 2, N): r, τr
+    es, ec, r = work[0, :m], work[1, :m], work[2, :m]
+    x, sx, cx, tmp = work[4, :m], work[5, :m], work[6, :m], work[7, :m]
+    a, b, off = theta[:, 0:1], theta[:, 1:2], theta[:, 4:5]
+    if base is None:
+        np.multiply(b, tau, out=es)
+        np.cos(es, out=ec)
+        np.sin(es, out=es)
+    else:
+        b0, sin0, cos0 = base
+        np.multiply(b - b0, tau, out=x)
+        _sin_cos_small(x, sx, cx, tmp)
+        np.multiply(sin0, cx, out=es)  # sin(B₀τ + x)
+        np.multiply(cos0, sx, out=tmp)
+        es += tmp
+        np.multiply(cos0, cx, out=ec)  # cos(B₀τ + x)
+        np.multiply(sin0, sx, out=tmp)
+        ec -= tmp
+    np.multiply(a, tau, out=x)
+    np.exp(x, out=x)
+    es *= x
+    ec *= x
+    np.subtract(ys, off, out=r)
+    np.matmul(theta[:, None, 2:4], w, out=tmp[:, None, :])  # c eₛ + s e_c
+    r -= tmp
+    np.multiply(r, tau, out=work[3, :m])
+    sums = np.matmul(w, rr.transpose(0, 2, 1))  # [[Σeₛr, Στeₛr], [Σe_c r, Στe_c r]]
+    c, s = theta[:, 2], theta[:, 3]
+    out = np.empty((m, 5))
+    out[:, 0] = c * sums[:, 0, 1] + s * sums[:, 1, 1]
+    out[:, 1] = c * sums[:, 1, 1] - s * sums[:, 0, 1]
+    out[:, 2] = sums[:, 0, 0]
+    out[:, 3] = sums[:, 1, 0]
     out[:, 4] = r.sum(axis=1)
     return out
+
+
+def _refit_start(tau: NDArray, theta0: NDArray) -> tuple:
+    """What every refit from ``theta0`` shares: f(θ₀), J₀, (J₀ᵀJ₀)⁻¹ and sin, cos of B₀τ."""
+    f0, j0 = _model_and_jacobian(tau, theta0)
+    base = (float(theta0[1]), np.sin(theta0[1] * tau), np.cos(theta0[1] * tau))
+    return f0, j0, np.linalg.inv(j0.T @ j0), base
 
 
 def refit_batch(
@@ -261,6 +343,7 @@ def refit_batch(
     tol: NDArray,
     *,
     max_iter: int = 50,
+    start: tuple | None = None,
 ) -> tuple[NDArray, NDArray]:
     """Refit the damped sine to many signals on one time grid at once.
 
@@ -268,7 +351,9 @@ def refit_batch(
     θ ← θ + (J₀ᵀJ₀)⁻¹·J(θ)ᵀr(θ), with the normal matrix frozen at ``theta0``
     but the exact gradient, so the fixed point is the exact least-squares
     solution J(θ)ᵀr(θ) = 0.  Near the estimate (where every bootstrap resample
-    starts) it converges linearly at a rate of order 1e-2 per iteration.
+    starts) it converges linearly at a rate of order 1e-2 per iteration.  The
+    first gradient, at ``theta0`` for every row, is one matrix product with
+    J₀ (no model evaluation per row).
 
     Parameters
     ----------
@@ -282,6 +367,8 @@ def refit_batch(
         Convergence tolerance per parameter (e.g. 1e-4 of its standard error).
     max_iter : int
         Iterations at most.
+    start : tuple, optional
+        :func:`_refit_start` of ``(tau, theta0)``, when refitting in chunks.
 
     Returns
     -------
@@ -292,18 +379,20 @@ def refit_batch(
     tol = np.asarray(tol, float)
     m = ys.shape[0]
     theta = np.tile(theta0, (m, 1))
-    j0 = damped_sine_jacobian(tau, theta0)
-    h0_inv = np.linalg.inv(j0.T @ j0)
+    f0, j0, h0_inv, base = start if start is not None else _refit_start(tau, theta0)
     conv = np.zeros(m, bool)
     active = np.arange(m)
+    grad = (ys - f0) @ j0  # J(θ₀)ᵀr(θ₀) of every row
+    work = np.empty((8, m, tau.size))
     for _ in range(max_iter):
-        step = _gradient(tau, ys[active], theta[active]) @ h0_inv
+        step = grad @ h0_inv
         theta[active] += step
         done = np.all(np.abs(step) <= tol, axis=1)
         conv[active[done]] = True
         active = active[~done & np.all(np.isfinite(step), axis=1)]
         if active.size == 0:
             break
+        grad = _gradient(tau, ys[active], theta[active], base, work)
     ok = conv & np.all(np.isfinite(theta), axis=1)
     return theta, ok
 
@@ -488,18 +577,27 @@ def _bootstrap(
     tol: NDArray,
     chunk_elements: int = 500_000,
 ) -> NDArray:
-    """Residual bootstrap: refit fitted + resampled residuals (block > 0: blocks; 0: sieve)."""
+    """Residual bootstrap: refit fitted + resampled residuals (block > 0: blocks; 0: sieve).
+
+    Chunks of a few rows keep the arrays in cache; every chunk starts from
+    what :func:`_refit_start` computed once.  (Two threads measured no faster
+    on the shared 2-core machine: the element-wise arithmetic is memory bound.)
+    """
     centred = resid - resid.mean()
     n = tau.size
-    chunk = max(1, chunk_elements // (5 * n))  # a few rows: the arrays stay in cache
-    out = []
-    for lo in range(0, n_boot, chunk):  # chunks bound the memory; each is vectorised
-        m = min(chunk, n_boot - lo)
+    chunk = max(1, chunk_elements // (5 * n))
+
+    def draw(m: int) -> NDArray:
         if block > 0:
-            noise = centred[block_indices(n, m, block, rng)]
-        else:
-            noise = sieve_resamples(centred, m, rng, n_params=5)
-        ys = fitted + noise
-        th, ok = refit_batch(tau, ys, theta, tol)
-        out.append(th[ok])
-    return np.concatenate(out, axis=0)
+            return fitted + centred[block_indices(n, m, block, rng)]
+        return fitted + sieve_resamples(centred, m, rng, n_params=5)
+
+    sizes = [min(chunk, n_boot - lo) for lo in range(0, n_boot, chunk)]
+
+    start = _refit_start(tau, theta)
+
+    def refit(ys: NDArray) -> NDArray:
+        th, ok = refit_batch(tau, ys, theta, tol, start=start)
+        return th[ok]
+
+    return np.concatenate([refit(draw(m)) for m in sizes], axis=0)

@@ -38,7 +38,9 @@ def _miro(record, test: str, coefficient: str, value: float):
         coefficient,
         value,
         configuration=Configuration("DREV-ISL", "cavity", 0.105, "base"),
-        source=Source("wind_tunnel", program="aerodb.identify", test_number=test),
+        # table2.toml selects source kind "synthetic" (the bundled MiRo tests are rendered,
+        # not measured), and these values are computed from printed numbers, not measured
+        source=Source("synthetic", program="aerodb.identify", test_number=test),
         moment_ref="cg",
         moment_ref_x_m=0.105,
     )

@@ -20,8 +20,6 @@ from aerodb.stereo.recordings.imageseq import (
     write_multipage_tiff,
 )
 
-cv2 = pytest.importorskip("cv2")
-
 
 @pytest.fixture(params=[np.uint8, np.uint16], ids=["8bit", "16bit"])
 def frames(request: pytest.FixtureRequest, rng: np.random.Generator) -> np.ndarray:
@@ -29,6 +27,13 @@ def frames(request: pytest.FixtureRequest, rng: np.random.Generator) -> np.ndarr
     out = rng.integers(0, np.iinfo(dtype).max, size=(12, 9, 14), endpoint=True).astype(dtype)
     out[0, 0, 0], out[0, 0, 1] = 0, np.iinfo(dtype).max
     return out
+
+
+def _cv2():
+    """OpenCV, the peer writer and reader (test extra), imported where a test needs it."""
+    import cv2
+
+    return cv2
 
 
 def test_natural_sort() -> None:
@@ -57,13 +62,13 @@ def test_sequence_round_trip_bit_exact(tmp_path: Path, frames: np.ndarray, fmt: 
 def test_sequence_files_written_by_opencv(tmp_path: Path, frames: np.ndarray, fmt: str) -> None:
     # a peer writer: files written by OpenCV read back identically ...
     for k, f in enumerate(frames):
-        assert cv2.imwrite(str(tmp_path / f"img{k:03d}.{fmt}"), f)
+        assert _cv2().imwrite(str(tmp_path / f"img{k:03d}.{fmt}"), f)
     rec = ImageSequence(tmp_path)
     np.testing.assert_array_equal(rec[:], frames)
     # ... and ours read identically by OpenCV
     mine = write_image_sequence(frames, tmp_path / "ours", fmt=fmt)
     for k, p in enumerate(mine):
-        np.testing.assert_array_equal(cv2.imread(str(p), cv2.IMREAD_UNCHANGED), frames[k])
+        np.testing.assert_array_equal(_cv2().imread(str(p), _cv2().IMREAD_UNCHANGED), frames[k])
 
 
 def test_multipage_tiff_round_trip_and_metadata(tmp_path: Path, frames: np.ndarray) -> None:
@@ -105,7 +110,7 @@ def test_multipage_tiff_compressed_and_separate_pages(tmp_path: Path, frames: np
 def test_lzw_multipage_tiff_written_by_opencv(tmp_path: Path, frames: np.ndarray) -> None:
     # OpenCV writes LZW; tifffile decodes it only with imagecodecs, so Pillow steps in
     path = tmp_path / "cv.tif"
-    assert cv2.imwritemulti(str(path), list(frames))
+    assert _cv2().imwritemulti(str(path), list(frames))
     rec = MultiPageTiff(path)
     assert rec.shape == frames.shape
     np.testing.assert_array_equal(rec.frames(3, 9), frames[3:9])

@@ -27,7 +27,13 @@ from aerodb.stereo.recordings.mraw import (
     write_mraw,
 )
 
-pymraw = pytest.importorskip("pyMRAW")
+
+def _peer():
+    """pyMRAW, the peer reader (test extra): imported where a test needs it, so the tests
+    that need only the project run without it and these fail loudly when it is missing."""
+    import pyMRAW
+
+    return pyMRAW
 
 STAMP = dt.datetime(2024, 5, 6, 7, 8, 9)
 
@@ -41,7 +47,7 @@ def _pymraw_video(header: Path) -> tuple[np.ndarray, dict]:
     """pyMRAW's reading of a recording (it warns on any effective depth but 12)."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "Not 12bit image", UserWarning)
-        images, cih = pymraw.load_video(str(header))
+        images, cih = _peer().load_video(str(header))
     return np.asarray(images), cih
 
 
@@ -100,7 +106,7 @@ def test_ball_12bit_packed_header_and_pixels(mraw_dir: Path) -> None:
     assert rec.fps == 30_000.0
     assert rec.shutter_s == pytest.approx(1 / 50_000, rel=1e-12)
     assert rec.start_frame == int(_xml_value(path, "startFrame")) == 52
-    peer = pymraw.load_images(str(mraw_dir / "ball_12bit.mraw"), 384, 384, 15, 12, roll_axis=False)
+    peer = _peer().load_images(str(mraw_dir / "ball_12bit.mraw"), 384, 384, 15, 12, roll_axis=False)
     np.testing.assert_array_equal(rec.frames(0, 15), peer)
     # a range in the middle, unpacked alone, equals the same frames of the whole
     np.testing.assert_array_equal(rec.frames(6, 9), peer[6:9])

@@ -21,8 +21,8 @@ from aerodb.stereo.recordings.base import RecordingPair
 from aerodb.stereo.recordings.mraw import write_mraw
 from aerodb.stereo.synthetic.raytrace import Markers, marker_truth
 from aerodb.stereo.synthetic.recipe import SyntheticRecipe, recipe_motion
+from aerodb.stereo.tracking.chunk import MarkerFlag, TrackerConfig, TrackFlag, track_chunk
 from aerodb.stereo.tracking.pipeline import track
-from aerodb.stereo.tracking.track import MarkerFlag, TrackerConfig, TrackFlag, track_chunk
 
 
 def _open(rec):
@@ -234,7 +234,7 @@ def test_accuracy_on_ray_traced_frames(tmp_path):
 @pytest.mark.slow
 def test_dask_client(secchi_rec, secchi_track):
     """A dask.distributed Client is accepted (through its concurrent.futures executor)."""
-    distributed = pytest.importorskip("distributed")
+    import distributed  # the test extra: missing, this fails instead of skipping
     pair, calib, layout = _open(secchi_rec)
     with distributed.Client(
         processes=False, n_workers=1, threads_per_worker=2, dashboard_address=None

@@ -2,7 +2,7 @@ import numpy as np
 import pytest
 
 from aerodb.errors import TriangulationError
-from aerodb.stereo.geometry.triangulate import triangulate
+from aerodb.stereo.geometry.triangulation import triangulate
 from aerodb.stereo.synthetic.raytrace import paper_rig
 
 

@@ -165,47 +165,35 @@ def vtk_reading(path: str | os.PathLike[str], what: str) -> Iterator[None]:
                           check="VTK reader") from failure
 
 
-def trial_read(path: str | os.PathLike[str], what: str, read: Any,
+def trial_read(path: str | os.PathLike[str], what: str, code: str,
                timeout: float = 300.0) -> None:
-    """Run ``read()`` once in a forked child first: a reader that crashes (segfault,
-    abort) or hangs on a damaged file then costs the child, not the caller, and
-    the caller gets a :class:`FormatError` naming the signal.
+    """Run a VTK read once in a fresh Python process first: a reader that crashes
+    (segfault, abort) or hangs on a damaged file then costs that process, not the
+    caller, and the caller gets a :class:`FormatError` naming the signal.
 
-    For readers whose file format cannot be checked here (CGNS: ADF and HDF5
-    internals).  Where ``fork`` is not available the read is not tried first.
+    ``code`` is Python that reads the file named by the variable ``path`` with
+    VTK.  For readers whose file format cannot be checked here (CGNS: ADF and
+    HDF5 internals).  A fresh process, not a fork: a fork of a process whose
+    VTK thread pool holds a lock deadlocks.
     """
-    if not hasattr(os, "fork"):  # pragma: no cover - Windows
-        return
     import signal
-    import time
+    import subprocess
 
-    sys.stdout.flush()
-    sys.stderr.flush()
-    pid = os.fork()
-    if pid == 0:  # the child: read, report by exit status only
-        code = 0
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", f"path = {os.fspath(path)!r}\n{code}"],
+            stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+            timeout=timeout, check=False,
+        )
+    except subprocess.TimeoutExpired as exc:
+        raise FormatError(path, f"{what} did not finish within {timeout:g} s on this file "
+                          "(a damaged file makes it loop)", check="VTK trial read") from exc
+    if proc.returncode < 0:
+        sig = -proc.returncode
         try:
-            devnull = os.open(os.devnull, os.O_WRONLY)
-            os.dup2(devnull, 2)
-            os.dup2(devnull, 1)
-            read()
-        except BaseException:  # the caller's own read reports Python errors
-            code = 3
-        os._exit(code)
-    deadline = time.monotonic() + timeout
-    while True:
-        done, status = os.waitpid(pid, os.WNOHANG)
-        if done:
-            break
-        if time.monotonic() > deadline:
-            os.kill(pid, signal.SIGKILL)
-            os.waitpid(pid, 0)
-            raise FormatError(path, f"{what} did not finish within {timeout:g} s on this "
-                              "file (a damaged file makes it loop)", check="VTK trial read")
-        time.sleep(0.005)
-    if os.WIFSIGNALED(status):
-        sig = os.WTERMSIG(status)
-        name = signal.Signals(sig).name if sig in signal.Signals.__members__.values() else sig
+            name = signal.Signals(sig).name
+        except ValueError:
+            name = f"signal {sig}"
         raise FormatError(path, f"{what} crashes on this file ({name}): the file is damaged",
                           check="VTK trial read",
                           hint="re-export the file; VTK's reader cannot read it safely")

@@ -375,8 +375,8 @@ def read_cgns(
         return reader.read(), list(reader.base_array_names), list(reader.family_array_names)
 
     # the CGNS library aborts or crashes on some damaged ADF/HDF5 files, whose
-    # internals are not checked here: a forked child reads the file first
-    trial_read(p, "the CGNS reader", read)
+    # internals are not checked here: another process reads the file first
+    trial_read(p, "the CGNS reader", _CGNS_TRIAL)
     with vtk_reading(p, "the CGNS reader"):
         data, bases, families = read()
     blocks = [(n, b) for n, b in _cgns_patches(data)]
@@ -401,6 +401,19 @@ def read_cgns(
         pressure_offset=offset,
         patches=patches,
     )
+
+
+_CGNS_TRIAL = """
+from vtkmodules.vtkIOCGNSReader import vtkCGNSReader
+r = vtkCGNSReader()
+r.SetFileName(path)
+r.SetLoadBndPatch(True)
+r.EnableAllBases()
+r.EnableAllFamilies()
+r.EnableAllCellArrays()
+r.EnableAllPointArrays()
+r.Update()
+"""
 
 
 def _cgns_patches(data: Any) -> list[tuple[str, Any]]:

@@ -1,6 +1,7 @@
 """Chunking, executors and the per-marker table of the pipeline."""
 
 import concurrent.futures as cf
+import math
 
 import numpy as np
 import pytest
@@ -14,14 +15,22 @@ from aerodb.stereo.recordings.base import RecordingPair
 from aerodb.stereo.tracking.pipeline import chunk_ranges, marker_table, track
 
 
-@pytest.mark.parametrize(("n", "workers"), [(700, 2), (20000, 2), (150, 4), (1, 1), (4001, 3)])
+@pytest.mark.parametrize(
+    ("n", "workers"), [(700, 2), (20000, 2), (150, 4), (1, 1), (4001, 3), (12001, 2), (801, 4)]
+)
 def test_chunk_ranges_cover_the_range(n, workers):
     r = chunk_ranges(10, 10 + n, workers)
     assert r[0][0] == 10 and r[-1][1] == 10 + n
     assert all(a < b for a, b in r) and all(r[i][1] == r[i + 1][0] for i in range(len(r) - 1))
     assert max(b - a for a, b in r) <= max(2000, 200)
     if n >= 200 * workers:
-        assert len(r) % workers == 0 or len(r) > workers  # every worker busy
+        # the stated rule: the fewest chunks of at most 2000 frames that are a multiple of
+        # the workers (every worker busy to the end), of about equal length
+        assert len(r) == workers * math.ceil(n / (workers * 2000))
+        sizes = [b - a for a, b in r]
+        assert max(sizes) - min(sizes) < len(r)
+    else:
+        assert len(r) == math.ceil(n / 200)  # short ranges: chunks of the minimum length
     assert chunk_ranges(5, 5, 2) == []
 
 

@@ -20,7 +20,7 @@ import numpy as np
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 
-from aerodb.stereo.geometry.triangulate import triangulate  # noqa: E402
+from aerodb.stereo.geometry.triangulation import triangulate  # noqa: E402
 from aerodb.stereo.synthetic.raytrace import paper_rig  # noqa: E402
 
 FRAMES, MARKERS, RUNS = 100_000, 20, 5

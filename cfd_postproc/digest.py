@@ -34,7 +34,7 @@ def sha256_file(path: str | PathLike[str]) -> str:
     return h.hexdigest()
 
 
-def _update(h: "hashlib._Hash", path: Path) -> None:
+def _update(h: hashlib._Hash, path: Path) -> None:
     with open(path, "rb") as fh:
         for block in iter(lambda: fh.read(_BLOCK), b""):
             h.update(block)

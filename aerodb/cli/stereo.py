@@ -295,7 +295,7 @@ def triangulate_cmd(calib_path, points, out, method, as_json) -> None:
       aerodb stereo triangulate --calib calib.json tracks.csv --out xyz.csv
     """
     from aerodb.stereo.calibration.calibfile import load_calibration
-    from aerodb.stereo.geometry.triangulate import triangulate
+    from aerodb.stereo.geometry.triangulation import triangulate
 
     try:
         calib = load_calibration(calib_path)
@@ -586,7 +586,7 @@ def track_cmd(
     rigid-body fit of the layout, Euler angles, α and β.  Columns: frame, t_s,
     roll/pitch/yaw_deg, x/y/z_m (centre in tunnel axes), alpha/beta_deg,
     r11…r33, rms_m, n_markers, flags (aerodb.stereo.attitude.pose.PoseFlag bits 0-7,
-    aerodb.stereo.tracking.track.TrackFlag bits 8-15).  Tunnel axes: the calibration's
+    aerodb.stereo.tracking.chunk.TrackFlag bits 8-15).  Tunnel axes: the calibration's
     axes unless --flow/--up or --tare give them.
 
     \b
@@ -601,8 +601,8 @@ def track_cmd(
     from aerodb.stereo.calibration.calibfile import load_calibration
     from aerodb.stereo.recordings import open_recording
     from aerodb.stereo.recordings.base import RecordingPair
+    from aerodb.stereo.tracking.chunk import TrackerConfig
     from aerodb.stereo.tracking.pipeline import marker_table, track
-    from aerodb.stereo.tracking.track import TrackerConfig
 
     rng_frames = _frame_range(frames)
     rng_tare = _frame_range(tare)

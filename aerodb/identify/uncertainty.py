@@ -48,6 +48,8 @@ from numpy.typing import NDArray
 from scipy import fft as sp_fft
 from scipy.signal import fftconvolve
 
+from aerodb.errors import IdentificationError
+
 __all__ = [
     "ar_autocovariance",
     "ar_fit",
@@ -272,7 +274,7 @@ def coloured_bracket(
         return _ar_bracket(jac, resid, n_params or p)
     if method != "parzen":
         msg = f"unknown method {method!r}: use 'ar' or 'parzen'"
-        raise ValueError(msg)
+        raise IdentificationError(msg)
     bw = parzen_bandwidth(resid) if bandwidth is None else float(bandwidth)
     w = parzen_weights(bw)
     big_l = (w.size - 1) // 2

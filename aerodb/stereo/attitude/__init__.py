@@ -2,8 +2,9 @@
 (tare), the attitude table (built from arrays, read and written), and its figures
 (paper Figs 16–20).
 
-Modules: :mod:`.layout`, :mod:`.pose`, :mod:`.table`, :mod:`.plots`.  Every public name is
-importable from this package; submodules load on first use (:mod:`aerodb._lazy`).
+Modules: :mod:`.layout`, :mod:`.pose`, :mod:`.table`, :mod:`.plots`.
+Every public name is importable from this package; submodules load on first use
+(:mod:`aerodb._lazy`).
 """
 
 from aerodb._lazy import attach
@@ -40,6 +41,7 @@ __getattr__, __dir__, __all__ = attach(
             "check_attitude_table",
             "pose_fit_table",
             "read_attitude",
+            "read_table",
             "table_rotations",
             "tare",
             "write_attitude",

@@ -217,7 +217,9 @@ class MarkerLayout:
     def visible(self, camera: str) -> NDArray:
         """(N,) bool: the markers camera ``camera`` sees."""
         if camera not in self.cameras:
-            raise UnknownNameError(f"no camera {camera!r} in the layout (cameras: {list(self.cameras)})")
+            raise UnknownNameError(
+                f"no camera {camera!r} in the layout (cameras: {list(self.cameras)})"
+            )
         assert self.visibility is not None
         return self.visibility[:, self.cameras.index(camera)].copy()
 
@@ -553,7 +555,9 @@ def revolution_layout(
     else:
         per_station = [np.atleast_1d(np.asarray(a, dtype=float)) for a in rolls]
     if len(per_station) != x.size:
-        raise LayoutError(f"roll_deg gives {len(per_station)} lists of angles for {x.size} stations")
+        raise LayoutError(
+            f"roll_deg gives {len(per_station)} lists of angles for {x.size} stations"
+        )
     ids, xyz, normals = [], [], []
     for s, (xs, rs, phis) in enumerate(zip(x, r, per_station, strict=True)):
         for k, phi_deg in enumerate(phis):

@@ -75,7 +75,8 @@ bit   name                    meaning
 The attitude table
 ------------------
 :func:`aerodb.stereo.attitude.table.attitude_table` gives one row per frame with the
-columns of :data:`~aerodb.stereo.attitude.table.ATTITUDE_COLUMNS`: ``frame`` (int), ``t_s`` [s], ``roll_deg``,
+columns of :data:`~aerodb.stereo.attitude.table.ATTITUDE_COLUMNS`: ``frame`` (int),
+``t_s`` [s], ``roll_deg``,
 ``pitch_deg``, ``yaw_deg`` [deg], ``x_m``, ``y_m``, ``z_m`` (centre of rotation
 in tunnel axes [m]), ``alpha_deg``, ``beta_deg`` [deg], ``r11 … r33`` (``R``
 row by row, body→tunnel), ``rms_m`` (RMS marker residual [m]),

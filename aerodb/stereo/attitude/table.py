@@ -5,7 +5,8 @@ in tunnel axes (:data:`CONVENTIONS`); :func:`attitude_table` builds it from
 arrays of rotations and centres, :func:`tare` re-expresses it in the axes of
 the model at rest, :func:`read_attitude` / :func:`write_attitude` keep it on
 disk.  It is the one hand-over from the stereo pipeline to the identification
-(:func:`aerodb.identify.attitude_record` reads it into an ``AttitudeRecord``).  The format follows the
+(:func:`aerodb.identify.attitude_record` reads it into an ``AttitudeRecord``).
+The format follows the
 suffix: ``.parquet``/``.pq`` or ``.csv``.
 
 * Parquet (through pyarrow) keeps the dtypes exactly and stores
@@ -382,7 +383,9 @@ def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
     p = Path(path)
     fmt = _format(p)
     if not p.is_file():
-        raise InputFileError(p, "attitude table not found", hint="give the attitude table of the test")
+        raise InputFileError(
+            p, "attitude table not found", hint="give the attitude table of the test"
+        )
     attrs: dict[str, Any] = {}
     try:
         if fmt == "parquet":

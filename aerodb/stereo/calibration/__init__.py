@@ -1,8 +1,9 @@
 """Camera calibration (paper §2.2.3): targets and picks, checkerboard corners associated to a
 target's grid, the 3-D target and planar-board calibrations, stereo, and the calibration file.
 
-Modules: :mod:`.target`, :mod:`.checkerboard`, :mod:`.calibrate`, :mod:`.calibfile`.  Every public name is
-importable from this package; submodules load on first use (:mod:`aerodb._lazy`).
+Modules: :mod:`.target`, :mod:`.checkerboard`, :mod:`.calibrate`, :mod:`.calibfile`.
+Every public name is importable from this package; submodules load on first use
+(:mod:`aerodb._lazy`).
 """
 
 from aerodb._lazy import attach
@@ -22,7 +23,11 @@ __getattr__, __dir__, __all__ = attach(
             "target_from_dict",
             "target_to_toml",
         ],
-        "checkerboard": ["FaceCorners", "associate_face", "find_checkerboard"],
+        "checkerboard": [
+            "FaceCorners",
+            "associate_face",
+            "find_checkerboard",
+        ],
         "calibrate": [
             "CameraCalibration",
             "StereoCalibration",

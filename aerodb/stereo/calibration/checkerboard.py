@@ -215,7 +215,10 @@ class _Grower:
             a = p0 + 0.5 * (e1 + e)
             b = p0 + 0.5 * (e1 - e)
             contrast = abs(
-                float(sample_bilinear(self.img, np.array([a[0], b[0]]), np.array([a[1], b[1]])) @ [1, -1])
+                float(
+                    sample_bilinear(self.img, np.array([a[0], b[0]]), np.array([a[1], b[1]]))
+                    @ [1, -1]
+                )
             )
             if contrast > best:
                 n2, best = int(k), contrast

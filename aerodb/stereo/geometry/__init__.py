@@ -2,8 +2,9 @@
 triangulation (Eqs 7–11) and the image features (Harris corners, sub-pixel refinement,
 homographies) that calibration and tracking share.
 
-Modules: :mod:`.rotations`, :mod:`.camera`, :mod:`.triangulate`, :mod:`.features`.  Every public name is
-importable from this package; submodules load on first use (:mod:`aerodb._lazy`).
+Modules: :mod:`.rotations`, :mod:`.camera`, :mod:`.triangulation`, :mod:`.features`.
+Every public name is importable from this package; submodules load on first use
+(:mod:`aerodb._lazy`).
 """
 
 from aerodb._lazy import attach
@@ -27,7 +28,11 @@ __getattr__, __dir__, __all__ = attach(
             "distortion_mask",
             "undistort",
         ],
-        "triangulate": ["Triangulation", "TriangulationMethod", "triangulate"],
+        "triangulation": [
+            "Triangulation",
+            "TriangulationMethod",
+            "triangulate",
+        ],
         "features": [
             "apply_homography",
             "as_image",

@@ -45,6 +45,7 @@ __all__ = [
 
 
 def as_image(image: ArrayLike) -> NDArray:
+    """A 2-D float image (colour → luminance); :class:`ArgumentError` for other shapes."""
     img = np.asarray(image)
     if img.ndim == 3 and img.shape[2] in (3, 4):  # colour → luminance
         img = img[..., :3] @ np.array([0.299, 0.587, 0.114])
@@ -164,6 +165,7 @@ def refine_corners(
 def refine_windows(
     img: NDArray, uv: ArrayLike, half_window, max_iter: int = 40, eps: float = 1e-3
 ) -> NDArray:
+    """Sub-pixel corners (N, 2) [px] from ``uv``, each with its own half-window [px]."""
     q0 = np.asarray(uv, dtype=float).reshape(-1, 2)
     K = len(q0)
     if K == 0:
@@ -250,6 +252,7 @@ def is_x_junction(
 def x_junction_mask(
     img: NDArray, uv: ArrayLike, radius, min_contrast: float = 0.1, min_symmetry: float = 0.5
 ) -> NDArray[np.bool_]:
+    """(N,) bool: the points of ``uv`` that are X-junctions (see :func:`is_x_junction`)."""
     q = np.asarray(uv, dtype=float).reshape(-1, 2)
     if len(q) == 0:
         return np.zeros(0, bool)
@@ -318,6 +321,7 @@ def homography(src: ArrayLike, dst: ArrayLike) -> NDArray:
 
 
 def apply_homography(H: NDArray, p: NDArray) -> NDArray:
+    """Points (N, 2) mapped by the 3 × 3 homography ``H`` (inf/NaN on the horizon)."""
     q = np.c_[p, np.ones(len(p))] @ H.T
     with np.errstate(divide="ignore", invalid="ignore"):  # points on the horizon → inf/NaN
         return q[:, :2] / q[:, 2:]

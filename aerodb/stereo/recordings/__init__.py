@@ -2,8 +2,9 @@
 the format registry (:func:`open_recording`), Photron MRAW, image sequences and multi-page
 TIFF, and still images (one decoder).
 
-Modules: :mod:`.base`, :mod:`.registry`, :mod:`.mraw`, :mod:`.imageseq`, :mod:`.images`.  Every public name is
-importable from this package; submodules load on first use (:mod:`aerodb._lazy`).
+Modules: :mod:`.base`, :mod:`.registry`, :mod:`.mraw`, :mod:`.imageseq`, :mod:`.images`.
+Every public name is importable from this package; submodules load on first use
+(:mod:`aerodb._lazy`).
 """
 
 from aerodb._lazy import attach
@@ -11,7 +12,11 @@ from aerodb._lazy import attach
 __getattr__, __dir__, __all__ = attach(
     __name__,
     {
-        "base": ["Recording", "RecordingInfo", "RecordingPair"],
+        "base": [
+            "Recording",
+            "RecordingInfo",
+            "RecordingPair",
+        ],
         "registry": [
             "RecordingFormat",
             "available_recording_formats",
@@ -38,6 +43,12 @@ __getattr__, __dir__, __all__ = attach(
             "write_image_sequence",
             "write_multipage_tiff",
         ],
-        "images": ["decode_image", "needs_codec", "pillow_pages", "read_image", "write_image"],
+        "images": [
+            "decode_image",
+            "needs_codec",
+            "pillow_pages",
+            "read_image",
+            "write_image",
+        ],
     },
 )

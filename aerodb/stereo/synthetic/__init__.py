@@ -2,8 +2,9 @@
 sprite renderer for long recordings, and the one recipe format (:class:`SyntheticRecipe`)
 that the command line, the workflow and the tests render.
 
-Modules: :mod:`.raytrace`, :mod:`.sprites`, :mod:`.recipe`.  Every public name is
-importable from this package; submodules load on first use (:mod:`aerodb._lazy`).
+Modules: :mod:`.raytrace`, :mod:`.sprites`, :mod:`.recipe`, :mod:`.target`.
+Every public name is importable from this package; submodules load on first use
+(:mod:`aerodb._lazy`).
 """
 
 from aerodb._lazy import attach
@@ -11,7 +12,6 @@ from aerodb._lazy import attach
 __getattr__, __dir__, __all__ = attach(
     __name__,
     {
-        "target": ["render_target_recipe"],
         "raytrace": [
             "BodyOfRevolution",
             "Markers",
@@ -41,6 +41,9 @@ __getattr__, __dir__, __all__ = attach(
             "recipe_layout",
             "recipe_motion",
             "render_recipe",
+        ],
+        "target": [
+            "render_target_recipe",
         ],
     },
 )

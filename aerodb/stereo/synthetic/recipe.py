@@ -593,7 +593,9 @@ def render_recipe(
     own = executor is None
     ex = cf.ProcessPoolExecutor() if own else as_executor(executor)
     paths = []
-    comment = f"SYNTHETIC recording ({recipe.label}), aerodb.stereo.synthetic.recipe seed {recipe.seed}"
+    comment = (
+        f"SYNTHETIC recording ({recipe.label}), aerodb.stereo.synthetic.recipe seed {recipe.seed}"
+    )
     try:
         for k, cam in enumerate(cams):
             jobs = [
@@ -640,7 +642,10 @@ def render_recipe(
         Calibration(
             cameras=tuple(c.with_(name=f"cam{k + 1}") for k, c in enumerate(cams)),
             world="tunnel axes (x upstream, y starboard, z down); SYNTHETIC rig, exact",
-            method="synthetic (aerodb.stereo.synthetic.recipe): the rendering cameras, not a calibration",
+            method=(
+                "synthetic (aerodb.stereo.synthetic.recipe): the rendering cameras, "
+                "not a calibration"
+            ),
         ),
         out / "calibration.json",
     )

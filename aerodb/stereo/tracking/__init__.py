@@ -2,8 +2,9 @@
 kernel), stereo and layout correspondence, tracking through blocks of frames, and the
 pipeline that runs chunks of frames through an executor to an attitude table.
 
-Modules: :mod:`.detect`, :mod:`.correspond`, :mod:`.track`, :mod:`.pipeline`.  Every public name is
-importable from this package; submodules load on first use (:mod:`aerodb._lazy`).
+Modules: :mod:`.detect`, :mod:`.correspond`, :mod:`.chunk`, :mod:`.pipeline`.
+Every public name is importable from this package; submodules load on first use
+(:mod:`aerodb._lazy`).
 """
 
 from aerodb._lazy import attach
@@ -28,7 +29,7 @@ __getattr__, __dir__, __all__ = attach(
             "rotation_angle",
             "stereo_candidates",
         ],
-        "track": [
+        "chunk": [
             "ChunkTrack",
             "MarkerFlag",
             "TrackFlag",
@@ -36,6 +37,12 @@ __getattr__, __dir__, __all__ = attach(
             "marker_radius_px",
             "track_chunk",
         ],
-        "pipeline": ["MarkerTrack", "TrackResult", "chunk_ranges", "marker_table", "track"],
+        "pipeline": [
+            "MarkerTrack",
+            "TrackResult",
+            "chunk_ranges",
+            "marker_table",
+            "track",
+        ],
     },
 )

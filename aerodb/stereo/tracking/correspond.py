@@ -36,7 +36,7 @@ from numpy.typing import ArrayLike, NDArray
 from aerodb.errors import TrackingError
 from aerodb.stereo.attitude.pose import kabsch
 from aerodb.stereo.geometry.camera import Camera
-from aerodb.stereo.geometry.triangulate import triangulate
+from aerodb.stereo.geometry.triangulation import triangulate
 
 __all__ = ["LayoutMatch", "StereoCandidates", "match_layout", "rotation_angle", "stereo_candidates"]
 

@@ -2,13 +2,13 @@
 
 :func:`track` is the stereo pipeline of the MiRo rig from recordings to the
 attitude table (paper §2.2, §4): marker detection and tracking
-(:mod:`aerodb.stereo.tracking.track`), triangulation, rigid-body fit, Euler angles,
+(:mod:`aerodb.stereo.tracking.chunk`), triangulation, rigid-body fit, Euler angles,
 α, β (:mod:`aerodb.stereo.attitude.pose`).
 
 Scale
 -----
 The pair's frames are cut into chunks that are tracked independently
-(:func:`aerodb.stereo.tracking.track.track_chunk`) by a
+(:func:`aerodb.stereo.tracking.chunk.track_chunk`) by a
 :class:`concurrent.futures.Executor`: a process pool by default, any
 executor otherwise (a thread pool; a ``dask.distributed.Client``, through
 its ``get_executor()``, which is called for you).  Chunks do **not** carry
@@ -47,7 +47,7 @@ from aerodb.stereo.calibration.calibfile import Calibration
 from aerodb.stereo.executors import as_executor, bounded_map
 from aerodb.stereo.geometry.camera import Camera
 from aerodb.stereo.recordings.base import RecordingPair
-from aerodb.stereo.tracking.track import ChunkTrack, TrackerConfig, track_chunk
+from aerodb.stereo.tracking.chunk import ChunkTrack, TrackerConfig, track_chunk
 
 __all__ = ["MarkerTrack", "TrackResult", "chunk_ranges", "marker_table", "track"]
 
@@ -64,7 +64,7 @@ class MarkerTrack:
     uv : (F, N, 2, 2) ndarray
         Image positions [px] per camera (NaN: not used).
     flags : (F, N, 2) ndarray of uint16
-        :class:`~aerodb.stereo.tracking.track.MarkerFlag` bits.
+        :class:`~aerodb.stereo.tracking.chunk.MarkerFlag` bits.
     residual, contrast : (F, N, 2) ndarray of float32
         Detection quality.
     points : (F, N, 3) ndarray

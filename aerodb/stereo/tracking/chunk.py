@@ -31,7 +31,7 @@ Method
    there and the rest is predicted again from the frames before, so a
    prediction that drifted is never mistaken for a lost marker.
 5. **3-D and pose**: markers found in both cameras are triangulated
-   (:func:`~aerodb.stereo.geometry.triangulate.triangulate`); a pair whose
+   (:func:`~aerodb.stereo.geometry.triangulation.triangulate`); a pair whose
    reprojection residual exceeds ``epipolar_px`` is rejected (the epipolar
    check); the layout is fitted by :func:`~aerodb.stereo.attitude.pose.fit_pose`
    (Kabsch, outlier markers rejected by their residual).  A rejected
@@ -98,7 +98,7 @@ from aerodb.stereo.attitude.layout import MarkerLayout
 from aerodb.stereo.attitude.pose import PoseFlag, fit_pose
 from aerodb.stereo.geometry.camera import Camera
 from aerodb.stereo.geometry.rotations import matrix_to_rotvec, rotvec_to_matrix
-from aerodb.stereo.geometry.triangulate import triangulate
+from aerodb.stereo.geometry.triangulation import triangulate
 from aerodb.stereo.recordings.base import RecordingPair
 from aerodb.stereo.tracking.correspond import match_layout, stereo_candidates
 from aerodb.stereo.tracking.detect import (

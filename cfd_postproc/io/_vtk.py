@@ -291,6 +291,16 @@ class _Legacy:
                 return [w.decode("latin-1") for w in words], start
         return None
 
+    def lines(self, n: int, what: str) -> None:
+        """Step over ``n`` lines of text values (an ASCII string array)."""
+        for k in range(n):
+            if self.pos >= len(self.raw):
+                raise TruncatedFileError(
+                    self.path, f"{what}: {n} strings declared, the file ends after {k}",
+                    line=_line_of(self.raw, len(self.raw)), check="declared count")
+            end = self.raw.find(b"\n", self.pos)
+            self.pos = len(self.raw) if end < 0 else end + 1
+
     def values(self, n: int, vtype: str, what: str) -> np.ndarray:
         """``n`` values of a data type (ASCII tokens or big-endian binary)."""
         vt = vtype.lower()
@@ -457,6 +467,14 @@ def validate_legacy_vtk(path: str | os.PathLike[str]) -> None:
                     raise CountMismatchError(
                         p, f"field array {aw[0]!r} has {nt} tuples, {attr_what} declares "
                         f"{attr_n}", line=_line_of(raw, aat), check="declared count")
+                if aw[3].lower() in ("string", "utf8_string", "variant"):
+                    # names (e.g. a writer's patch_names): no numbers to check.  ASCII
+                    # holds one string per line; binary ones are length-prefixed
+                    # records this check does not parse, so it stops there (VTK reads on)
+                    if binary:
+                        return
+                    cur.lines(nc * nt, f"array {aw[0]!r}")
+                    continue
                 vals = cur.values(nc * nt, aw[3], f"array {aw[0]!r}")
                 _check_values(vals, p, f"array {aw[0]!r}", aw[0])
         elif key in ("SCALARS", "VECTORS", "NORMALS", "TENSORS", "TEXTURE_COORDINATES",

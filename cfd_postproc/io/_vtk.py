@@ -694,7 +694,7 @@ def validate_xml_vtk(path: str | os.PathLike[str]) -> None:
             for da in sec.iter("DataArray"):
                 arr = _data_array(da, blocks, appended, app_enc, app_at, p)
                 name = da.get("Name", "")
-                ncomp = int(da.get("NumberOfComponents", "1") or 1)
+                ncomp = _attr_int(da, "NumberOfComponents", p, default=1)
                 what = f"<{sec.tag}> DataArray {name!r}"
                 if sec.tag == "Points":
                     _expect(arr.size, 3 * n_pts, p, what, f"3 x NumberOfPoints={n_pts}")
@@ -734,7 +734,7 @@ def validate_xml_vtk(path: str | os.PathLike[str]) -> None:
         for (tag, name), arr in arrays.items():
             if tag == "CellData":
                 da = next(d for d in piece.find("CellData") if d.get("Name", "") == name)
-                ncomp = int(da.get("NumberOfComponents", "1") or 1)
+                ncomp = _attr_int(da, "NumberOfComponents", p, default=1)
                 _expect(arr.size, ncomp * n_cells, p, f"<CellData> DataArray {name!r}",
                         f"{ncomp} x {n_cells} cells")
 

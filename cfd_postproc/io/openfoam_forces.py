@@ -37,9 +37,17 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from ..errors import FormatError, InvalidArgumentError, MissingFieldError
+from ..errors import FormatError, InvalidArgumentError, MissingFieldError, NonFiniteDataError
 from ..surface import SourceInfo
-from ._common import check_file, is_time_name, parse_rows, read_text, strip_gz
+from ._common import (
+    VALUE_LIMIT,
+    check_bounds,
+    check_file,
+    is_time_name,
+    parse_rows,
+    read_text,
+    strip_gz,
+)
 
 __all__ = [
     "CoefficientHistory",
@@ -230,21 +238,37 @@ _KV_RE = re.compile(r"^#\s*([A-Za-z][\w]*)\s*:\s*(.*?)\s*$")
 _TOKEN_RE = re.compile(r"(\w+)\(([^()]*)\)|\(([^()]*)\)|([^\s()]+)")
 
 
-def _value(text: str) -> Any:
+_HEADER_NUMBER = re.compile(r"^[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?$|^[-+]?(nan|inf|infinity)$",
+                            re.IGNORECASE)
+
+
+def _value(text: str, path: Any = None, line: int | None = None) -> Any:
+    """A header value: a number, a vector ``(x y z)`` or the text.
+
+    Values that look numeric are parsed strictly; NaN/inf or a magnitude beyond
+    :data:`~._common.VALUE_LIMIT` (a damaged ``CofR``, ``magUInf`` ...) raise,
+    so a damaged reference value is never silently "not given".
+    """
     t = text.strip()
-    if t.startswith("(") and t.endswith(")"):
-        try:
-            return np.array([float(v) for v in t[1:-1].split()])
-        except ValueError:
-            return t
-    try:
-        return float(t)
-    except ValueError:
+    inner = t[1:-1].split() if t.startswith("(") and t.endswith(")") else [t]
+    if not inner or not all(_HEADER_NUMBER.match(v) for v in inner):
         return t
+    arr = np.array([float(v) for v in inner])
+    if not np.isfinite(arr).all():
+        raise NonFiniteDataError(f"{path}, line {line}: NaN or inf in the header value "
+                                 f"{t!r} [check: finite values]")
+    check_bounds(arr, VALUE_LIMIT, path, f"header value {t!r}",
+                 kinds="bound of any exported quantity", lines=[line] * arr.size)
+    return arr if t.startswith("(") else float(arr[0])
 
 
-def parse_header(lines: list[str]) -> tuple[str, dict[str, Any], str | None, int]:
-    """(title, ``# key : value`` entries, ``# Time`` line, index of first data line)."""
+def parse_header(
+    lines: list[str], path: str | os.PathLike[str] | None = None
+) -> tuple[str, dict[str, Any], str | None, int]:
+    """(title, ``# key : value`` entries, ``# Time`` line, index of first data line).
+
+    ``path`` names the file in the errors of damaged numeric header values.
+    """
     title = ""
     meta: dict[str, Any] = {}
     time_line = None
@@ -258,7 +282,7 @@ def parse_header(lines: list[str]) -> tuple[str, dict[str, Any], str | None, int
         body = s[1:].strip()
         m = _KV_RE.match(s)
         if m:
-            meta[m.group(1)] = _value(m.group(2))
+            meta[m.group(1)] = _value(m.group(2), path, k + 1)
         elif re.match(r"^Time\b", body, re.IGNORECASE) or body.lower().startswith("iteration"):
             time_line = body
         elif body and not title:
@@ -305,7 +329,7 @@ class _Table:
 def _read_table(path: Path, *, coefficients: bool) -> _Table:
     p = check_file(path)
     lines = read_text(p, complete_last_line=True).splitlines()
-    title, meta, time_line, start = parse_header(lines)
+    title, meta, time_line, start = parse_header(lines, p)
     if time_line is None:
         raise FormatError(
             p,

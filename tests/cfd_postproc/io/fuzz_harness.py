@@ -105,6 +105,15 @@ class Target:
         Rows a swap of two lines may change without any way of detecting it
         (Tecplot BLOCK data: each line holds 5 values of one variable, so a
         swap moves 10 nodes' coordinate).
+    flip_novel : int
+        Rows one changed number may change in the result: 2, except where the
+        reader derives the result (Tecplot bricks reduced to their outer
+        surface: a node number changed inside its range changes the faces of
+        the brick and its neighbours).
+    stream : bool
+        The data is a whitespace-separated stream (legacy VTK, Tecplot), so a
+        data line swapped with another data line or a blank one moves values
+        without a trace.
     """
 
     name: str
@@ -115,6 +124,8 @@ class Target:
     kwargs: dict = field(default_factory=dict)
     text: bool = True
     swap_novel: int = 0
+    flip_novel: int = 2
+    stream: bool = False
 
 
 def _fluent_xy(path: Path) -> None:
@@ -161,7 +172,8 @@ def targets() -> dict[str, Target]:
     vtp = pp / "surfacesVtp" / "0.003"
     out: list[Target] = [
         Target("legacy-vtk", {"pp/s/0.003/ramp.vtk": leg / "ramp.vtk"}, "pp/s/0.003/ramp.vtk",
-               "read_surface", "pp/s/0.003/ramp.vtk", {"format": "openfoam-surface"}),
+               "read_surface", "pp/s/0.003/ramp.vtk", {"format": "openfoam-surface"},
+               stream=True),
         Target("vtp-tiny", {"pp/s/0.003/ramp.vtp": vtp / "ramp.vtp"}, "pp/s/0.003/ramp.vtp",
                "read_surface", "pp/s/0.003/ramp.vtp", {"format": "openfoam-surface"}),
         Target("vtp-v2412", {"y.vtp": s / "openfoam-surface-vtp" /
@@ -216,7 +228,7 @@ def targets() -> dict[str, Target]:
                "wall.csv", {"format": "fluent-ascii", "operating_pressure": 0.0}),
         Target("tecplot", {"t.dat": s / "tecplot-ascii" / "tecplot_ascii.dat"}, "t.dat",
                "read_surface", "t.dat", {"format": "tecplot", "pressure_field": "X Velocity"},
-               swap_novel=10),
+               swap_novel=10, flip_novel=40, stream=True),
         Target("ensight-geo", _ensight_files(s), "naca.gold.bin.geo", "read_surface",
                "naca.bin.case", {"format": "ensight", "pressure_field": "DENS", "time": 3.0},
                text=False),
@@ -296,8 +308,17 @@ def _numeric_shape(line: bytes) -> int | None:
     return len(words)
 
 
-def same_shape_swap(original: bytes, mutated: bytes) -> bool:
-    """Whether ``mutated`` is ``original`` with two numeric lines of one shape swapped."""
+def _payload_shape(line: bytes) -> int | None:
+    """The length of a line that is one base64 payload (XML VTK inline data), else None."""
+    import re
+
+    s = line.strip()
+    return len(s) if s and re.fullmatch(rb"[A-Za-z0-9+/=]+", s) else None
+
+
+def same_shape_swap(original: bytes, mutated: bytes, stream: bool = False) -> bool:
+    """Whether ``mutated`` is ``original`` with two lines of one shape swapped: lines of
+    the same count of numbers and nothing else, or base64 payloads of one length."""
     a, b = _lines(original), _lines(mutated)
     if len(a) != len(b):
         return False
@@ -305,8 +326,13 @@ def same_shape_swap(original: bytes, mutated: bytes) -> bool:
     if len(diff) != 2:
         return False
     i, j = diff
-    sa, sb = _numeric_shape(a[i]), _numeric_shape(a[j])
-    return sa is not None and sa == sb
+    for shape in (_numeric_shape, _payload_shape):
+        sa, sb = shape(a[i]), shape(a[j])
+        if sa is not None and sa == sb:
+            return True
+    if stream:  # numbers or blank, in a format where line breaks carry no meaning
+        return all(not x.strip() or _numeric_shape(x) is not None for x in (a[i], a[j]))
+    return False
 
 
 def mutate(data: bytes, cls: str, rng: random.Random, *, text: bool = True) -> bytes:
@@ -501,7 +527,8 @@ BINARY_NOVEL_ROWS = 3
 """Rows that 8 overwritten bytes of a binary file may change (3 float32 values)."""
 
 
-def verdict(cls: str, res: dict, ref: dict[str, np.ndarray], swap_novel: int = 0) -> str:
+def verdict(cls: str, res: dict, ref: dict[str, np.ndarray], swap_novel: int = 0,
+            flip_novel: int = FLIP_NOVEL_ROWS) -> str:
     """The verdict of one input (see the module docstring)."""
     if res["status"] == "crash":
         return "crash"
@@ -518,7 +545,7 @@ def verdict(cls: str, res: dict, ref: dict[str, np.ndarray], swap_novel: int = 0
         return "different"
     if cls == "swap_lines" and same_values(d, ref):
         return "accepted"  # the swap moved values (a stream format cannot tell), made none
-    allowed = {"flip": FLIP_NOVEL_ROWS, "garbage": BINARY_NOVEL_ROWS,
+    allowed = {"flip": flip_novel, "garbage": BINARY_NOVEL_ROWS,
                "nul_block": BINARY_NOVEL_ROWS, "swap_lines": swap_novel}.get(cls, 0)
     return "accepted" if novel_rows(d, ref) <= allowed else "different"
 
@@ -684,8 +711,9 @@ def fuzz_target(name: str, n: int, seed: int, worker: Worker, base: Path,
             data = mutate(original, cls, rng, text=target.text)
         mfile.write_bytes(data)
         res = worker.run(name, work)
-        v = verdict(cls, res, ref, target.swap_novel)
-        if v == "different" and cls == "swap_lines" and same_shape_swap(original, data):
+        v = verdict(cls, res, ref, target.swap_novel, target.flip_novel)
+        if v == "different" and cls == "swap_lines" and same_shape_swap(original, data,
+                                                                         target.stream):
             v = "undetectable"
         fig.inputs += 1
         fig.verdicts[v] += 1

@@ -727,12 +727,15 @@ def export_cmd(
 def regress_cmd(
     ctx: click.Context, reference: str, as_of: str | None, as_json: bool, **filters: Any
 ) -> None:
-    """Compare database values with a reference table; exit 1 when any is out of tolerance.
+    """Compare database values with a reference table (drift, consistency, closure, validation).
 
-    REFERENCE is a TOML reference table with a [regress] section (tolerances per
+    REFERENCE is a TOML reference table with a [regress] section (its kind, tolerances per
     coefficient, which database values to compare); see aerodb/db/regress.py.
     --method, --moment-ref and --test narrow the database values compared (on
-    top of the table's own [regress.select]).
+    top of the table's own [regress.select]).  Exit 1 when a drift, consistency or
+    closure comparison is out of tolerance or nothing was compared; a validation
+    (kind = "validation": the deviation against the combined uncertainty) is
+    reported and exits 0.
 
     \b
     Example:
@@ -745,6 +748,8 @@ def regress_cmd(
         _echo_json(
             {
                 "reference": rep.reference,
+                "check": rep.kind,
+                "transfer": rep.transfer,
                 "commit": rep.commit.id,
                 "passed": rep.passed,
                 "failed": rep.n_failed,
@@ -756,8 +761,16 @@ def regress_cmd(
         counts = rep.table["status"].value_counts()
         statuses = ("pass", "FAIL", "missing", "skipped")
         parts = [f"{int(counts.get(k, 0))} {k.lower()}" for k in statuses]
-        verdict = "PASSED" if rep.passed else "FAILED"
+        if counts.get("refused", 0):
+            parts.append(f"{int(counts['refused'])} refused")
+        if rep.gates:
+            verdict = "PASSED" if rep.passed else "FAILED"
+        else:
+            verdict = ("VALIDATED (all inside the combined uncertainty)" if rep.passed
+                       else "VALIDATION REPORTED (not all inside the combined uncertainty)")
         why = "" if rep.n_compared else " (nothing was compared)"
-        click.echo(f"{verdict}{why}: {', '.join(parts)} (as of {rep.commit.short})")
-    if not rep.passed:
+        moved = f"; reference values {rep.transfer}" if rep.transfer else ""
+        click.echo(f"{rep.kind} check: {verdict}{why}: {', '.join(parts)} "
+                   f"(as of {rep.commit.short}){moved}")
+    if not rep.passed and (rep.gates or rep.n_compared == 0):
         ctx.exit(1)

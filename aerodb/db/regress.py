@@ -1,11 +1,58 @@
-"""Regression: compare database values with a reference table within per-coefficient tolerances.
+"""Checks: compare database values with a reference table (drift, consistency, closure, validation).
+
+Four kinds of check (``[regress] kind``, :data:`CHECK_KINDS`), named in every output:
+
+* ``drift`` (the default): the database against a frozen baseline of our own
+  results, within per-coefficient tolerances -- ``aerodb regress`` as a CI drift
+  check;
+* ``consistency``: our post-processing against the solver's own output of the
+  same data (e.g. ``cases/*/reference/solver_forcecoeffs.toml``), tolerances;
+* ``closure``: synthetic data against the truth that generated it (the
+  renderer's recipe through Eqs 13-14, a closed form), tolerances;
+* ``validation``: against independent measurements or computations (the
+  paper's Tables 1 and 2, range data).  No tolerance: the row reports the
+  deviation, the standard uncertainty of ours and of the reference, each with
+  where it comes from, and passes when ``|Δ| <= U = k·sqrt(u_value² + u_ref²)``
+  with ``k = 2`` (about 95 %).  ``u`` is a standard uncertainty (σ): a
+  ``ci95`` half-width is divided by 1.96, a probable error by 0.6745.  A
+  reference that states none gets the default :func:`printed_half_digit`
+  (half a unit of its last printed digit, grade ``printed``/``digitised``), a
+  value of ours that states none counts 0 and the row says so ("not stated").
+  A table may give its own per-value ``regress = { u_ref = ... }`` (σ, in the
+  value's unit).  Validation outcomes are reported; :attr:`RegressionReport.gates`
+  is False for them (``aerodb run`` and ``aerodb regress`` do not exit 1 on them).
+
+A per-value ``regress = { discrepancy = "..." }`` marks a known discrepancy: the
+comparison is made as any other (no tolerance is widened for it) and its row
+carries ``known discrepancy: <explanation>``.
+
+Reference points.  A table whose centre of gravity or moment reference point
+differs from the one it is compared at states the transfer::
+
+    [regress.transfer]
+    x_m = 0.105                 # the point the moments are compared about
+    datum = "base"              # x_m measured from (the table's moment points must use it)
+    cn_alpha = { cavity = 6.95, reference = 7.06 }   # per variant (or one number), 1/rad
+    source = "Table 1, CFD"     # where the CNα comes from
+
+and Cmα about the table's CG (label ``cg``) at x_A is compared as
+Cm_B = Cm_A − CNα (x_B − x_A)/d (x forward along the axis,
+:func:`cfd_postproc.coefficients.transfer_cm`), its row noting "transferred
+from 0.104 m to 0.105 m"; the configuration's CG becomes x_B.  Other moment
+coefficients about a moved point (Cmq+Cmα̇ needs CNq+CNα̇) are not compared:
+status ``refused``, with the reason.  :func:`check_reference_points` is what a
+study case runs on load: it refuses a table whose d, S, CG or moment reference
+points differ from the case's unless this transfer brings them to the case's.
 
 The reference is a TOML reference table (:mod:`aerodb.db.io.toml_tables`) with a
 ``[regress]`` section::
 
     [regress]
+    kind = "drift"           # drift | consistency | closure | validation
     match = ["coefficient", "model", "variant", "moment_ref", "mach"]   # the default
     mach_tol = 1e-6          # |M_db - M_ref| allowed when matching (default 1e-6)
+    body_length_m = 0.3      # optional: nose to base [m], so that a point given from the
+                             # nose matches the same point given from the base
     missing = "fail"         # or "skip": a reference value with no database value
     [regress.select]         # filters on the database values compared (query filters)
     source_kind = "wind_tunnel"
@@ -15,10 +62,10 @@ The reference is a TOML reference table (:mod:`aerodb.db.io.toml_tables`) with a
     "Cmq+Cmα̇" = { rel = 0.05 }
 
 and optionally per value ``regress = { abs = ..., rel = ..., skip = true,
-note = "...", select = { test_number = "#2" } }``.  Tolerances are in the unit of
-the reference value; values are compared in SI (per radian, ballistic rate
-normalisation), so a database value per degree or in the aircraft normalisation
-compares correctly.
+note = "...", discrepancy = "...", u_ref = ..., select = { test_number = "#2" } }``.
+Tolerances are in the unit of the reference value; values are compared in SI
+(per radian, ballistic rate normalisation), so a database value per degree or
+in the aircraft normalisation compares correctly.
 
 ``match`` may name: coefficient, model, variant, mach, alpha, moment_ref (label
 *and* position), moment_ref_label (label only), test_number, method, source_kind,
@@ -39,7 +86,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from pathlib import Path
 from typing import Any
 
@@ -52,8 +99,34 @@ from aerodb.db.query import expand_test_numbers, query
 from aerodb.db.records import CoefficientRecord
 from aerodb.db.store import Commit, Database, open_db
 from aerodb.errors import ConfigError, RegressionFailure
+from cfd_postproc.coefficients import transfer_cm
 
-__all__ = ["DEFAULT_MATCH", "RegressionReport", "regress"]
+__all__ = [
+    "CHECK_KINDS",
+    "CHECK_TITLES",
+    "COVERAGE_K",
+    "DEFAULT_MATCH",
+    "RegressionReport",
+    "ReferencePoint",
+    "check_kind",
+    "check_reference_points",
+    "printed_half_digit",
+    "regress",
+    "transferred",
+]
+
+CHECK_KINDS = ("consistency", "closure", "validation", "drift")
+"""The kinds of check, in the order a report lists them."""
+CHECK_TITLES = {
+    "consistency": "our post-processing against the solver's own output of the same data",
+    "closure": "synthetic data against the truth that generated it",
+    "validation": "against independent measurements and computations",
+    "drift": "against a frozen baseline of our own results",
+}
+COVERAGE_K = 2.0
+"""Coverage factor of a validation: pass when |Δ| <= k·sqrt(u_value² + u_ref²)."""
+_TO_SIGMA = {"sigma": 1.0, "ci95": 1.0 / 1.96, "probable_error": 1.0 / 0.6745}
+_POINT_TOL_M = 1e-6
 
 DEFAULT_MATCH = ("coefficient", "model", "variant", "moment_ref", "mach")
 _MATCHABLE = {
@@ -95,18 +168,37 @@ class RegressionReport:
     commit : Commit
         The database commit compared.
     table : pandas.DataFrame
-        One row per comparison: ``status`` (``pass``, ``FAIL``, ``missing``,
-        ``skipped``), the reference value's coefficient, model, variant, Mach,
+        One row per comparison: ``check`` (the kind), ``status`` (``pass``,
+        ``FAIL``, ``missing``, ``skipped``, ``refused``), the reference value's
+        coefficient, model, variant, Mach,
         test, method and moment reference (label and position); ``reference``,
         ``value`` (database), ``unit`` (of the reference), ``delta`` (value −
-        reference, in that unit), ``tolerance`` and the database value's source,
-        method (``db_method``) and commit.
+        reference, in that unit), ``tolerance`` (validation: ``U`` =
+        k·sqrt(u_value² + u_ref²)), ``u_ref`` and ``u_value`` (standard
+        uncertainties, NaN outside a validation) with ``u_basis`` (where each comes
+        from), and the database value's source, method (``db_method``) and commit.
     """
 
     reference: str
     commit: Commit
     table: pd.DataFrame
     missing_fails: bool = True
+    kind: str = "drift"
+    """The kind of check (:data:`CHECK_KINDS`)."""
+    title: str = ""
+    """The table's ``[table] title``."""
+    transfer: str = ""
+    """The reference-point transfer applied to the reference values ("" when none)."""
+
+    @property
+    def gates(self) -> bool:
+        """Whether a failure fails a run: every kind but ``validation`` (reported only)."""
+        return self.kind != "validation"
+
+    @property
+    def n_refused(self) -> int:
+        """Reference values not compared because their reference point could not be moved."""
+        return int((self.table["status"] == "refused").sum())
 
     @property
     def n_failed(self) -> int:
@@ -150,7 +242,8 @@ class RegressionReport:
             for r in bad.itertuples()
         ]
         raise RegressionFailure(
-            f"{self.n_failed} of {len(self.table)} comparisons against {self.reference} failed "
+            f"{self.kind}: {self.n_failed} of {len(self.table)} comparisons against "
+            f"{self.reference} failed "
             f"(as of {self.commit.short}): " + "; ".join(lines[:20])
         )
 
@@ -222,6 +315,7 @@ def _candidates(
     sel: Mapping[str, Any],
     mach_tol: float,
     alpha_tol: float,
+    body_length_m: float | None = None,
 ) -> pd.DataFrame:
     m = np.ones(len(df), dtype=bool)
     ref_vals = {
@@ -253,13 +347,15 @@ def _candidates(
             )
             if f == "moment_ref_label":
                 continue
-            x = df["moment_ref_x_m"].to_numpy()
+            x = df["moment_ref_x_m"].to_numpy(dtype=float)
             if rec.moment_ref_x_m is None:
                 m &= np.isnan(x)
             else:
-                m &= (np.abs(x - rec.moment_ref_x_m) <= 1e-9) & (
-                    df["moment_ref_datum"] == rec.moment_ref_datum
-                ).to_numpy()
+                same = (df["moment_ref_datum"] == rec.moment_ref_datum).to_numpy()
+                if body_length_m is not None:  # the other datum, converted: x' = L - x
+                    x = np.where(same, x, body_length_m - x)
+                    same = same | df["moment_ref_datum"].isin(["nose", "base"]).to_numpy()
+                m &= (np.abs(x - rec.moment_ref_x_m) <= 1e-9) & same
     col = {"configuration": "model", "source_kind": "source_kind"}
     for k, v in sel.items():
         name = col.get(k, k)
@@ -280,6 +376,207 @@ def _candidates(
         & (df["citation"] == s.citation)
     )
     return df[m & ~own.to_numpy()]
+
+
+def printed_half_digit(value: float) -> float:
+    """Half a unit of the last printed digit of a transcribed value (same unit).
+
+    The value's shortest round-trip text (``repr``) is taken as the printed
+    text: ``-4.52`` → 0.005, ``14.12`` → 0.005, ``-37.1`` → 0.05, ``7`` → 0.5.
+    Used as the standard uncertainty of a printed reference that states none
+    (the rounding of the printed number is all that is known of it).
+    """
+    text = repr(float(value)).lower()
+    mantissa, _, exp = text.partition("e")
+    decimals = len(mantissa.partition(".")[2].rstrip("0")) if "." in mantissa else 0
+    return 0.5 * 10.0 ** (-(decimals - int(exp or 0)))
+
+
+def check_kind(ref: ReferenceTable) -> str:
+    """The kind of check a reference table is (``[regress] kind``, default ``drift``)."""
+    kind = ref.regress.get("kind", "drift")
+    if kind not in CHECK_KINDS:
+        raise _spec_error(ref, f"kind must be one of {', '.join(CHECK_KINDS)}, not {kind!r}")
+    return str(kind)
+
+
+def _sigma(u: Any, kind: Any, value: float) -> float | None:
+    """A stated uncertainty as a standard uncertainty (same unit as the value), or None."""
+    if u is None or (isinstance(u, float) and math.isnan(u)):
+        return None
+    factor = _TO_SIGMA.get(kind if isinstance(kind, str) else "sigma", 1.0)
+    return abs(float(u)) * factor
+
+
+@dataclass(frozen=True)
+class ReferencePoint:
+    """A case's reference quantities: d, S and its named points, x forward from the base [m]."""
+
+    d_m: float
+    area_m2: float
+    points_from_base_m: Mapping[str, float]
+    """Label → x ahead of the base [m]: at least ``cg``; also ``base`` (0) and ``nose``."""
+    nose_from_base_m: float | None = None
+    where: str = "the case"
+    """How the case is named in messages (e.g. ``cases/x/case.toml [model]``)."""
+
+    def from_base(self, x: float, datum: str) -> float | None:
+        """A position given from ``datum`` as x ahead of the base (None: cannot convert)."""
+        if datum == "base":
+            return x
+        if datum == "nose" and self.nose_from_base_m is not None:
+            return self.nose_from_base_m - x
+        return None
+
+
+def _transfer_spec(ref: ReferenceTable) -> dict[str, Any] | None:
+    spec = ref.regress.get("transfer")
+    if spec is None:
+        return None
+    if not isinstance(spec, Mapping):
+        raise _spec_error(ref, "transfer must be a table { x_m, datum, cn_alpha, source }")
+    unknown = set(spec) - {"x_m", "datum", "cn_alpha", "source"}
+    if unknown:
+        raise _spec_error(ref, f"transfer: unknown key(s) {sorted(unknown)}; "
+                               "accepted cn_alpha, datum, source, x_m")
+    try:
+        x = float(spec["x_m"])
+    except (KeyError, TypeError, ValueError):
+        raise _spec_error(ref, "transfer: x_m (the point to compare about, m) is required") \
+            from None
+    datum = spec.get("datum", "base")
+    if datum not in ("base", "nose"):
+        raise _spec_error(ref, f'transfer: datum must be "base" or "nose", not {datum!r}')
+    cn = spec.get("cn_alpha")
+    if cn is not None and not isinstance(cn, (int, float, Mapping)):
+        raise _spec_error(ref, "transfer: cn_alpha must be a number or a table per variant")
+    return {"x_m": x, "datum": datum, "cn_alpha": cn, "source": str(spec.get("source", ""))}
+
+
+def _cn_alpha(ref: ReferenceTable, spec: Mapping[str, Any], variant: str) -> float | None:
+    cn = spec["cn_alpha"]
+    if isinstance(cn, Mapping):
+        cn = cn.get(variant)
+    if cn is None:
+        return None
+    try:
+        return float(cn)
+    except (TypeError, ValueError):
+        raise _spec_error(ref, f"transfer: cn_alpha of {variant} must be a number") from None
+
+
+def transferred(
+    ref: ReferenceTable,
+) -> tuple[ReferenceTable, list[str], str]:
+    """The table with its moments moved to ``[regress.transfer]``'s point (module docstring).
+
+    Returns
+    -------
+    table : ReferenceTable
+        Cmα about the table's CG transferred (Cm_B = Cm_A − CNα (x_B − x_A)/d),
+        every configuration's CG set to x_B; the table itself when it has no transfer.
+    refused : list of str
+        Per record, "" or why it cannot be compared (a moment coefficient about
+        the moved point other than Cmα, or Cmα without a CNα for its variant).
+    text : str
+        The transfer as shown in a check table ("" when none), e.g.
+        ``transferred from 0.104 m to 0.105 m from the base (CNα: Table 1, CFD)``.
+    """
+    spec = _transfer_spec(ref)
+    if spec is None:
+        return ref, [""] * len(ref.records), ""
+    x_b, datum = spec["x_m"], spec["datum"]
+    records, checks, refused, moved_from = [], [], [], set()
+    for rec, check in zip(ref.records, ref.checks, strict=True):
+        why = ""
+        cfg = rec.configuration
+        if cfg.cg_x_m is not None:
+            if cfg.cg_datum != datum:
+                raise _spec_error(ref, f"{rec.origin}: transfer datum {datum!r} but the CG is "
+                                       f"given from the {cfg.cg_datum}")
+            if abs(cfg.cg_x_m - x_b) > _POINT_TOL_M:
+                moved_from.add(cfg.cg_x_m)
+            cfg = replace(cfg, cg_x_m=x_b)
+        new = replace(rec, configuration=cfg)
+        if (rec.moment_ref == "cg" and rec.moment_ref_x_m is not None
+                and abs(rec.moment_ref_x_m - x_b) > _POINT_TOL_M):
+            if rec.moment_ref_datum != datum:
+                raise _spec_error(ref, f"{rec.origin}: transfer datum {datum!r} but the moment "
+                                       f"reference is given from the {rec.moment_ref_datum}")
+            x_a = rec.moment_ref_x_m
+            moved_from.add(x_a)
+            cn = _cn_alpha(ref, spec, cfg.variant)
+            if rec.coefficient != "Cmα":
+                why = (f"about {x_a:g} m from the {datum}, compared at {x_b:g} m: "
+                       f"{rec.coefficient} cannot be transferred (needs CNq+CNα̇, not given)")
+            elif cn is None or rec.ref_length_m is None:
+                why = (f"about {x_a:g} m from the {datum}, compared at {x_b:g} m: no CNα of "
+                       f"variant {cfg.variant!r} in [regress.transfer] to transfer it")
+            else:
+                f = voc.si_factor(rec.unit, rec.normalisation)
+                value = float(transfer_cm(rec.value * f, cn, x_a, x_b, rec.ref_length_m)) / f
+                note = (f"transferred from {x_a:g} m to {x_b:g} m (from the {datum}) with "
+                        f"CNα {cn:g}/rad: {rec.value:g} → {value:.4g}")
+                new = replace(new, value=value, moment_ref_x_m=x_b)
+                check = {**check, "transfer_note": note, "printed": rec.value}
+        records.append(new)
+        checks.append(check)
+        refused.append(why)
+    src = f" (CNα: {spec['source']})" if spec["source"] else ""
+    text = (f"transferred from {', '.join(f'{x:g} m' for x in sorted(moved_from))} to "
+            f"{x_b:g} m from the {datum}{src}" if moved_from else "")
+    return replace(ref, records=tuple(records), checks=tuple(checks)), refused, text
+
+
+def check_reference_points(ref: ReferenceTable, case: ReferencePoint) -> str:
+    """Refuse a table whose reference quantities differ from the case's (module docstring).
+
+    The table's d and S (``ref_length_m``, ``ref_area_m2``), its configurations'
+    CG and every moment reference point named ``cg``, ``base`` or ``nose`` must be
+    the case's (to 1 µm, d and S to 1e-9 relative), after the table's
+    ``[regress.transfer]`` if it has one (a value the transfer cannot move is not
+    compared, so not checked).  Returns the transfer text ("" when none).
+
+    Raises
+    ------
+    ConfigError
+        Naming the table, the quantity, the table's value and the case's.
+    """
+    moved, refused, text = transferred(ref)
+
+    def refuse(rec: CoefficientRecord, what: str, theirs: str, ours: str) -> ConfigError:
+        hint = ("; state the transfer in its [regress.transfer] (x_m, datum, cn_alpha) or "
+                "correct one of them" if what.startswith(("centre", "moment")) else "")
+        where = rec.origin if rec.origin.startswith(ref.path) else f"{ref.path}: {rec.origin}"
+        return ConfigError(f"{where}: {what} {theirs} differs from "
+                           f"{case.where}'s {ours}: the comparison is refused{hint}")
+
+    cg = case.points_from_base_m.get("cg")
+    for rec, why in zip(moved.records, refused, strict=True):
+        if why:  # not compared at all (its row says why)
+            continue
+        if rec.ref_length_m is not None and not math.isclose(rec.ref_length_m, case.d_m,
+                                                             rel_tol=1e-9):
+            raise refuse(rec, "reference length d", f"{rec.ref_length_m:g} m", f"{case.d_m:g} m")
+        if not math.isclose(rec.ref_area_m2, case.area_m2, rel_tol=1e-9):
+            raise refuse(rec, "reference area S", f"{rec.ref_area_m2:.8g} m²",
+                         f"{case.area_m2:.8g} m²")
+        cfg = rec.configuration
+        if cfg.cg_x_m is not None and cg is not None:
+            x = case.from_base(cfg.cg_x_m, cfg.cg_datum or "base")
+            if x is not None and abs(x - cg) > _POINT_TOL_M:
+                raise refuse(rec, "centre of gravity",
+                             f"{cfg.cg_x_m:g} m from the {cfg.cg_datum}",
+                             f"{cg:g} m from the base")
+        label = rec.moment_ref
+        if rec.moment_ref_x_m is not None and label in case.points_from_base_m:
+            x = case.from_base(rec.moment_ref_x_m, rec.moment_ref_datum or "base")
+            want = case.points_from_base_m[label]
+            if x is not None and abs(x - want) > _POINT_TOL_M:
+                raise refuse(rec, f"moment reference point {label!r}",
+                             f"{rec.moment_ref_x_m:g} m from the {rec.moment_ref_datum}",
+                             f"{want:g} m from the base")
+    return text
 
 
 def regress(
@@ -304,6 +601,7 @@ def regress(
     ref = reference if isinstance(reference, ReferenceTable) else read_toml(reference)
     spec = ref.regress
     unknown = set(spec) - {
+        "kind",
         "match",
         "mach_tol",
         "alpha_tol_deg",
@@ -311,9 +609,18 @@ def regress(
         "select",
         "tolerance",
         "description",
+        "transfer",
+        "body_length_m",
     }
     if unknown:
         raise _spec_error(ref, f"unknown key(s) {sorted(unknown)}")
+    kind = check_kind(ref)
+    validation = kind == "validation"
+    if validation and "tolerance" in spec:
+        raise _spec_error(ref, "a validation has no tolerance: it compares the deviation with "
+                               "the combined uncertainty (remove [regress.tolerance] or make "
+                               "the table another kind)")
+    ref, refused, transfer_text = transferred(ref)
     match = list(spec.get("match", DEFAULT_MATCH))
     bad = set(match) - _MATCHABLE
     if bad:
@@ -325,6 +632,10 @@ def regress(
         raise _spec_error(ref, f'missing must be "fail" or "skip", not {missing!r}')
     mach_tol = float(spec.get("mach_tol", 1e-6))
     alpha_tol = math.radians(float(spec.get("alpha_tol_deg", 1e-6)))
+    body = spec.get("body_length_m")
+    if body is not None and (isinstance(body, bool) or not isinstance(body, int | float)
+                             or not body > 0):
+        raise _spec_error(ref, f"body_length_m must be a positive length [m], not {body!r}")
     select = _select(ref, spec.get("select"), "[regress]")
     given = {k: v for k, v in filters.items() if v not in (None, (), [])}
     bad = set(given) - _SELECTABLE
@@ -346,8 +657,14 @@ def regress(
         if database is not db:
             database.close()
     rows = []
-    for rec, check in zip(ref.records, ref.checks, strict=True):
+    for rec, check, why in zip(ref.records, ref.checks, refused, strict=True):
+        notes = [str(check["note"])] if check.get("note") else []
+        if check.get("discrepancy"):
+            notes.append(f"known discrepancy: {check['discrepancy']}")
+        if check.get("transfer_note"):
+            notes.append(str(check["transfer_note"]))
         base = {
+            "check": kind,
             "coefficient": rec.coefficient,
             "model": rec.configuration.model,
             "variant": rec.configuration.variant,
@@ -362,21 +679,36 @@ def regress(
             "value": np.nan,
             "delta": np.nan,
             "tolerance": np.nan,
+            "u_ref": np.nan,
+            "u_value": np.nan,
+            "u_basis": "",
             "db_source": "",
             "db_method": "",
             "db_commit": "",
-            "note": str(check.get("note", "")),
+            "note": "; ".join(notes),
         }
-        unknown = set(check) - {"abs", "rel", "skip", "note", "select"}
+        unknown = set(check) - {"abs", "rel", "skip", "note", "select", "discrepancy",
+                                "u_ref", "transfer_note", "printed"}
         if unknown:
             raise _spec_error(ref, f"{rec.origin}: unknown regress key(s) {sorted(unknown)}")
         if check.get("skip"):
             rows.append({**base, "status": "skipped"})
             continue
-        atol, rtol = _tolerance(ref, rec, check)
-        tol = atol + rtol * abs(rec.value)
+        if why:
+            rows.append({**base, "status": "refused", "note": "; ".join([*notes, why])})
+            continue
+        if validation:
+            if "abs" in check or "rel" in check:
+                raise _spec_error(ref, f"{rec.origin}: a validation value has no tolerance "
+                                       "(abs/rel); give u_ref or its uncertainty instead")
+            u_ref, ref_basis = _reference_sigma(ref, rec, check)
+            tol = np.nan
+        else:
+            atol, rtol = _tolerance(ref, rec, check)
+            tol = atol + rtol * abs(rec.value)
         sel = {**select, **_select(ref, check.get("select"), rec.origin)}
-        cands = _candidates(df, rec, match, sel, mach_tol, alpha_tol)
+        cands = _candidates(df, rec, match, sel, mach_tol, alpha_tol,
+                            None if body is None else float(body))
         if cands.empty:
             rows.append({**base, "status": "missing", "tolerance": tol})
             continue
@@ -384,9 +716,22 @@ def regress(
         for c in cands.itertuples():
             value = c.value_si * to_ref_unit
             delta = value - rec.value
+            extra: dict[str, Any] = {}
+            if validation:
+                to_si = voc.si_factor(c.unit, c.normalisation if isinstance(
+                    c.normalisation, str) else None)
+                u_val = _sigma(c.uncertainty, c.uncertainty_kind, c.value)
+                u_kind = c.uncertainty_kind if isinstance(c.uncertainty_kind, str) else "sigma"
+                val_basis = ("ours: not stated (0)" if u_val is None
+                             else f"ours: stated {u_kind}")
+                u_val = 0.0 if u_val is None else u_val * to_si * to_ref_unit
+                tol = COVERAGE_K * math.hypot(u_val, u_ref)
+                extra = {"u_ref": u_ref, "u_value": u_val,
+                         "u_basis": f"{ref_basis}; {val_basis}; U = {COVERAGE_K:g}·√(u²+u²)"}
             rows.append(
                 {
                     **base,
+                    **extra,
                     "status": "pass" if abs(delta) <= tol else "FAIL",
                     "value": value,
                     "delta": delta,
@@ -399,6 +744,7 @@ def regress(
                 }
             )
     cols = [
+        "check",
         "status",
         "coefficient",
         "model",
@@ -412,11 +758,41 @@ def regress(
         "unit",
         "delta",
         "tolerance",
+        "u_ref",
+        "u_value",
+        "u_basis",
         "db_source",
         "db_method",
         "db_commit",
         "note",
     ]
     return RegressionReport(
-        ref.path, commit, pd.DataFrame(rows, columns=cols), missing_fails=missing == "fail"
+        ref.path,
+        commit,
+        pd.DataFrame(rows, columns=cols),
+        missing_fails=missing == "fail",
+        kind=kind,
+        title=str(ref.meta.get("title", "")),
+        transfer=transfer_text,
     )
+
+
+def _reference_sigma(
+    ref: ReferenceTable, rec: CoefficientRecord, check: Mapping[str, Any]
+) -> tuple[float, str]:
+    """The reference value's standard uncertainty (its unit) and where it comes from."""
+    if check.get("u_ref") is not None:
+        try:
+            return abs(float(check["u_ref"])), "reference: u_ref of the table"
+        except (TypeError, ValueError):
+            raise _spec_error(ref, f"{rec.origin}: u_ref must be a number") from None
+    u = _sigma(rec.uncertainty, rec.uncertainty_kind, rec.value)
+    if u is not None:
+        return u, f"reference: stated {rec.uncertainty_kind or 'sigma'}"
+    if rec.ci95_low is not None and rec.ci95_high is not None:
+        return (rec.ci95_high - rec.ci95_low) / 2 / 1.96, "reference: stated 95 % interval"
+    if rec.grade in ("printed", "digitised"):  # of the printed number, before any transfer
+        half = printed_half_digit(float(check.get("printed", rec.value)))
+        return half, "reference: none stated, half its last digit"
+    raise _spec_error(ref, f"{rec.origin}: a computed reference value without an uncertainty "
+                           "cannot be a validation reference; give regress.u_ref")

@@ -15,6 +15,10 @@ Decisions, stated once:
   and facility ``"MiRo rig"`` or, for rendered recordings, source kind
   ``synthetic``, facility ``"MiRo rig (SYNTHETIC recordings)"`` and a note.
 * Provenance: input files with SHA-256, the software version, the parameters.
+* The closure reference of the synthetic MiRo tests (:func:`closure_reference`):
+  per rendered test, the Cmα and Cmq+Cmα̇ its recipe was rendered with, through
+  Eqs 14 and 13 with the case's ``[miro]`` flow and ``[model]`` (the renderer's
+  truth, never a published number), as a check table of kind ``closure``.
 """
 
 from __future__ import annotations
@@ -25,10 +29,12 @@ from typing import Any
 from aerodb import __version__
 from aerodb.db.io.identify_json import records_from_identify
 from aerodb.db.io.sweep_json import geometry_text, input_files, records_from_sweep
+from aerodb.db.io.toml_tables import ReferenceTable
 from aerodb.db.records import (
     CoefficientRecord,
     Condition,
     Configuration,
+    record_from_row,
 )
 from aerodb.errors import IngestError
 from cfd_postproc.study import CaseAnalysis
@@ -37,8 +43,11 @@ __all__ = [
     "FACILITY",
     "SYNTHETIC_FACILITY",
     "SYNTHETIC_NOTE",
+    "CLOSURE_PROGRAM",
+    "CLOSURE_TOLERANCE",
     "case_configuration",
     "cfd_records",
+    "closure_reference",
     "miro_records",
     "miro_test_labels",
 ]
@@ -51,6 +60,74 @@ SYNTHETIC_NOTE = (
     "rendered by aerodb.stereo.synthetic from the recipe in case.toml, then tracked and identified"
 )
 """Note on every value from rendered recordings."""
+
+
+CLOSURE_PROGRAM = "renderer truth (recipe frequency and damping through Eqs 13-14)"
+"""Program of the closure reference values."""
+CLOSURE_TOLERANCE: dict[str, dict[str, float]] = {
+    "Cmα": {"abs": 0.005},
+    "Cmq+Cmα̇": {"rel": 0.05},
+}
+"""What the identification must reach on a rendered recording (per radian): Cmα to
+±0.005 and Cmq+Cmα̇ to 5 %, the reproduction targets of the reference notes (§6.3)."""
+
+
+def closure_reference(
+    case, variant: str, truths: Mapping[str, Mapping[str, float]], flow: Any, *, where: str
+) -> ReferenceTable | None:
+    """The closure check of rendered MiRo tests: identified values against their truth.
+
+    Parameters
+    ----------
+    case : CfdCase
+        The case (model: d, S, CG).
+    variant : str
+        The configuration the rig tests.
+    truths : mapping
+        Test name → ``{"cm_alpha", "cm_q"}`` (per radian, ballistic q·d/V) computed
+        from the recipe (:mod:`aerodb.workflow.miro`).
+    flow : FreeStream
+        The flow the tests are reduced with.
+    where : str
+        Where the truth comes from (shown as the table's path, e.g. the case file).
+
+    Returns
+    -------
+    ReferenceTable or None
+        ``[regress] kind = "closure"``, matching test by test the synthetic
+        values of ``aerodb.identify`` (None when no test is rendered).
+    """
+    m = case.model
+    common = {
+        "model": m.name, "variant": variant, "cg_x_m": m.x_from_base_m(m.cg_m),
+        "cg_datum": "base", "mach": flow.mach, "p_pa": flow.p, "t_k": flow.t,
+        "source_kind": "synthetic", "program": CLOSURE_PROGRAM, "grade": "computed",
+        "citation": f"{where} (synthetic recipes)", "ref_length_m": m.d_m,
+        "ref_area_m2": m.reference.area_m2, "moment_ref": "cg",
+        "moment_ref_x_m": m.x_from_base_m(m.cg_m), "moment_ref_datum": "base",
+        "unit": "1/rad",
+    }
+    records = []
+    for name, truth in truths.items():
+        for coef, key, extra in (("Cmα", "cm_alpha", {}),
+                                 ("Cmq+Cmα̇", "cm_q", {"normalisation": "qd/V"})):
+            if truth.get(key) is None:
+                continue
+            records.append(record_from_row({**common, **extra, "test_number": name,
+                                            "coefficient": coef, "value": float(truth[key])},
+                                           origin=f"{where} [miro.tests] {name!r} synthetic"))
+    if not records:
+        return None
+    regress = {
+        "kind": "closure",
+        "description": "identified values of the rendered tests against the renderer's truth",
+        "match": ["coefficient", "model", "variant", "moment_ref", "mach", "test_number"],
+        "select": {"source_kind": "synthetic", "program": "aerodb.identify"},
+        "tolerance": CLOSURE_TOLERANCE,
+    }
+    meta = {"title": "Synthetic MiRo tests: the renderer's truth (Eqs 13-14 of each recipe)"}
+    return ReferenceTable(f"{where} (renderer truth)", meta, tuple(records),
+                          tuple({} for _ in records), regress)
 
 
 def case_configuration(case, variant: str) -> Configuration:

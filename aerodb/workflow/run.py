@@ -8,13 +8,19 @@ Steps (each cached by content: :mod:`aerodb.workflow.cache`):
    identified, then pooled (:mod:`aerodb.workflow.miro`);
 3. **database**: all results as one commit (:func:`aerodb.db.ingest.ingest_records`);
    unchanged results add nothing and make no commit;
-4. **regression**: against the case's reference tables (``[regression]``);
+4. **checks**: against the case's reference tables (``[regression]``), by kind
+   -- consistency, closure (plus the synthetic MiRo tests against the renderer's
+   truth), validation, drift (:mod:`aerodb.db.regress`);
 5. **report**: ``<out>/index.html`` (self-contained), ``figures/*.png|svg``,
    ``summary.md``.
 
 Everything is validated before the database is opened for writing, so a
 broken input stops the run with a message naming the file and key and leaves
 the database untouched.
+
+The run *passes* (exit 0) when every consistency, closure and drift check
+passes; validation outcomes (against independent data) are reported, and do
+not fail the run (:attr:`StudyResult.passed`).
 """
 
 from __future__ import annotations
@@ -33,12 +39,17 @@ import pandas as pd
 from aerodb import __version__
 from aerodb.db.ingest import IngestResult, ingest_records
 from aerodb.db.io.toml_tables import read_toml
-from aerodb.db.regress import RegressionReport, regress
+from aerodb.db.regress import CHECK_KINDS, CHECK_TITLES, COVERAGE_K, RegressionReport, regress
+from aerodb.db.regress import transferred as transferred_table
 from aerodb.db.store import open_db
 from aerodb.errors import AerodbError, WorkflowError
 from aerodb.report.document import Report
 from aerodb.workflow.cache import StepCache, StepRecord, hash_inputs
-from aerodb.workflow.coefficient_records import cfd_records
+from aerodb.workflow.coefficient_records import (
+    CLOSURE_TOLERANCE,
+    cfd_records,
+    closure_reference,
+)
 from aerodb.workflow.report_cfd import add_cfd_sections
 from aerodb.workflow.studycase import StudyCase, load_study_case
 from cfd_postproc.errors import CfdPostprocError
@@ -62,8 +73,16 @@ class StudyResult:
 
     @property
     def passed(self) -> bool:
-        """Whether every regression passed (True when there are none)."""
-        return all(r.passed for r in self.regressions)
+        """Whether every consistency, closure and drift check passed (True when none).
+
+        Validations are reported (:attr:`validated`), never a failure of the run.
+        """
+        return all(r.passed for r in self.regressions if r.gates)
+
+    @property
+    def validated(self) -> bool:
+        """Whether every validation found its deviations inside the combined uncertainty."""
+        return all(r.passed for r in self.regressions if not r.gates)
 
     @property
     def commit_id(self) -> str | None:
@@ -77,10 +96,13 @@ class StudyResult:
             "commit": self.commit_id,
             "new_commit": self.ingest.created,
             "ingest": self.ingest.as_dict(),
-            "regression": [{"reference": r.reference, "passed": r.passed,
-                            "n_compared": r.n_compared, "n_failed": r.n_failed}
+            "regression": [{"reference": r.reference, "check": r.kind, "gates": r.gates,
+                            "passed": r.passed, "n_compared": r.n_compared,
+                            "n_failed": r.n_failed, "n_refused": r.n_refused,
+                            "transfer": r.transfer}
                            for r in self.regressions],
             "passed": self.passed,
+            "validated": self.validated,
             "report": {k: str(v) for k, v in self.report.items() if k != "figures"},
             "steps": [{"step": s.step, "computed": s.computed, "seconds": s.seconds}
                       for s in self.steps],
@@ -99,18 +121,21 @@ def _cfd_inputs(case: StudyCase) -> list[Path]:
 def _reference_columns(case: StudyCase) -> dict[str, dict[str, float]]:
     """Table 1 style columns: published CX0/CNα/Cmα of the case's reference/ tables.
 
-    Tables used for the regression are left out (the report has their own
-    section), as are values at another Mach number than the case's; a test
-    number (a MiRo test, a range-shot group) gets a column of its own.
+    Consistency, closure and drift tables are left out (the check section shows
+    them), as are values at another Mach number than the case's; a test number
+    (a MiRo test, a range-shot group) gets a column of its own.  Values are shown
+    after the table's reference-point transfer (about the case's CG).
     """
     cols: dict[str, dict[str, float]] = {}
     mach = case.cfd.flow.mach
     for path in _extra_references(case):
         try:
-            table = read_toml(path)
+            table, refused, _ = transferred_table(read_toml(path))
         except AerodbError:
             continue
-        for r in table.records:
+        for r, why in zip(table.records, refused, strict=True):
+            if why:
+                continue
             key = {"CX0": "cx0", "CNα": "cn_alpha"}.get(r.coefficient)
             if r.coefficient == "Cmα":
                 key = "cm_alpha_base" if r.moment_ref == "base" else "cm_alpha_cg"
@@ -125,11 +150,16 @@ def _reference_columns(case: StudyCase) -> dict[str, dict[str, float]]:
 
 
 def _extra_references(case: StudyCase) -> list[Path]:
-    """Reference tables in the case's reference/ folder that are not regression inputs."""
+    """Reference tables of the case's reference/ folder shown beside the CFD values.
+
+    Its validation tables and the ones the case does not check against;
+    consistency, closure and drift tables are not independent data.
+    """
     folder = case.folder / "reference"
     if not folder.is_dir():
         return []
-    return [p for p in sorted(folder.glob("*.toml")) if p not in case.references]
+    return [p for p in sorted(folder.glob("*.toml"))
+            if case.check_kinds.get(p.resolve(), "validation") == "validation"]
 
 
 def run_study(
@@ -221,9 +251,17 @@ def run_study(
         # 4. regression -------------------------------------------------------------
         t = time.perf_counter()
         regressions = []
-        for ref in case.references:
-            say(f"regression: {ref.name}")
-            regressions.append(regress(db, ref))
+        for kind in CHECK_KINDS:
+            for ref in case.references_of(kind):
+                say(f"{kind}: {ref.name}")
+                regressions.append(regress(db, ref))
+            if kind == "closure" and miro is not None:
+                truths = {t.test.name: t.truth for t in miro.tests if t.truth is not None}
+                closure = closure_reference(case.cfd, case.miro_variant, truths, miro.flow,
+                                            where=str(case.path))
+                if closure is not None:
+                    say("closure: synthetic MiRo tests against the renderer's truth")
+                    regressions.append(regress(db, closure))
         timings["regression"] = time.perf_counter() - t
 
     # 5. report ---------------------------------------------------------------------
@@ -243,6 +281,87 @@ def run_study(
     return StudyResult(case, analysis, miro, result, regressions, paths, list(cache.log), timings)
 
 
+def _tol_text(tol: dict[str, float]) -> str:
+    """A tolerance as text: ``±0.005`` or ``5 %``."""
+    return f"±{tol['abs']:g}" if "abs" in tol else f"{100 * tol['rel']:g} %"
+
+
+_CHECK_INTRO = {
+    "consistency": "Our post-processing (cfd_postproc's surface integration) against the "
+                   "solver's own output of the same fields. Agreement shows the integration, "
+                   "the reference values and the conventions are right; it says nothing of "
+                   "the physics. A failure fails the run.",
+    "closure": "Synthetic data against the truth that generated it: each rendered MiRo test's "
+               "identified Cmα and Cmq+Cmα̇ against the values its recipe was rendered with "
+               "(frequency and damping through Eqs 14 and 13 with the case's flow and model) "
+               "- never the published numbers the recipes were made from. Tolerances: "
+               + ", ".join(f"{c} {_tol_text(t)}" for c, t in CLOSURE_TOLERANCE.items())
+               + ". A failure fails the run.",
+    "validation": "Against independent measurements and computations. No tolerance: each row "
+                  "gives the deviation Δ, the standard uncertainty of ours (u_value) and of the "
+                  f"reference (u_ref), each with its basis, and passes when |Δ| <= U = "
+                  f"{COVERAGE_K:g}·√(u_value² + u_ref²). A reference stating none is given half "
+                  "its last printed digit; a value of ours stating none counts 0. Reported "
+                  "only: a validation does not fail the run.",
+    "drift": "Against a frozen baseline of our own results (what aerodb regress checks in CI). "
+             "A failure fails the run.",
+}
+
+
+_VALIDATION_STATUS = {"pass": "inside U", "FAIL": "OUTSIDE U"}
+"""How a validation row's status reads in the report: inside or outside the uncertainty."""
+
+
+def _check_sections(rep: Report, regressions: list[RegressionReport]) -> None:
+    """The check section: consistency, closure, validation and drift, each on its own."""
+    rep.heading("Checks: consistency, closure, validation")
+    gating = [r for r in regressions if r.gates]
+    ok = all(r.passed for r in gating)
+    n_val = [r for r in regressions if not r.gates]
+    rep.verdict(ok, ("PASS" if ok else "FAIL") + f": {len(gating)} consistency/closure/drift "
+                "check(s) " + ("passed" if ok else "failed")
+                + (f"; {len(n_val)} validation table(s) reported below" if n_val else ""))
+    for kind in CHECK_KINDS:
+        group = [r for r in regressions if r.kind == kind]
+        if not group:
+            continue
+        rep.heading(f"{kind.capitalize()}: {CHECK_TITLES[kind]}", 3)
+        rep.paragraph(_CHECK_INTRO[kind], note=True)
+        for r in group:
+            name = Path(r.reference).name
+            counts = r.table["status"].value_counts()
+            labels = _VALIDATION_STATUS if kind == "validation" else {}
+            parts = [f"{int(counts.get(k, 0))} {labels.get(k, k)}" for k in
+                     ("pass", "FAIL", "missing", "refused", "skipped") if counts.get(k, 0)]
+            if kind == "validation":
+                head = (f"{'ALL INSIDE' if r.passed else 'NOT ALL INSIDE'} the combined "
+                        f"uncertainty (reported, not a failure of the run): {name}")
+            else:
+                head = f"{'PASS' if r.passed else 'FAIL'}: {name}"
+            rep.verdict(r.passed, f"{head}: {r.n_compared} compared ({', '.join(parts)})")
+            if r.title:
+                rep.paragraph(r.title, note=True)
+            if r.transfer:
+                rep.paragraph(f"Reference point: the table's values {r.transfer}; Cm_B = "
+                              "Cm_A − CNα (x_B − x_A)/d, x forward along the axis.", note=True)
+            cols = ["status", "coefficient", "variant", "test_number", "moment_ref",
+                    "reference", "value", "delta"]
+            cols += (["u_ref", "u_value", "tolerance", "u_basis"] if kind == "validation"
+                     else ["tolerance"])
+            cols += ["db_method", "note"]
+            table = r.table[[c for c in cols if c in r.table.columns]]
+            if not r.missing_fails and (table["status"] == "missing").any():
+                n = int((table["status"] == "missing").sum())
+                table = table[table["status"] != "missing"]
+                rep.paragraph(f"{n} reference value(s) without a database value (the table "
+                              "says missing = skip: e.g. other Mach numbers) are not listed.",
+                              note=True)
+            if kind == "validation":
+                table = table.rename(columns={"tolerance": f"U (k={COVERAGE_K:g})"})
+                table["status"] = table["status"].map(lambda v: _VALIDATION_STATUS.get(v, v))
+            rep.table(table, f"{kind.capitalize()} table ({name})", index=False)
+
+
 def _write_report(case, analysis, miro, ingest, regressions, steps, timings, out, db_url):
     rep = Report(f"{case.cfd.title}")
     head = ingest.head
@@ -253,14 +372,7 @@ def _write_report(case, analysis, miro, ingest, regressions, steps, timings, out
         + (" (new)" if ingest.created else " (unchanged inputs: no new commit)") + "."
     )
     if regressions:
-        rep.heading("Regression against the reference tables")
-        for r in regressions:
-            verdict = "PASS" if r.passed else "FAIL"
-            rep.verdict(r.passed, f"{verdict}: {Path(r.reference).name}: {r.n_compared} "
-                                  f"compared, {r.n_failed} failed")
-            cols = [c for c in ("status", "coefficient", "variant", "test_number", "reference",
-                                "value", "delta", "tolerance", "note") if c in r.table.columns]
-            rep.table(r.table[cols], f"Regression table ({Path(r.reference).name})", index=False)
+        _check_sections(rep, regressions)
     if analysis is not None:
         add_cfd_sections(rep, analysis, reference_columns=_reference_columns(case))
     if miro is not None:

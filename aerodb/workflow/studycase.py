@@ -36,8 +36,23 @@ refuses any top-level key it does not know:
         ...                         # see aerodb.workflow.miro for every key
 
 ``[regression]``
-    ``references = ["reference/paper_table1.toml", ...]``: reference tables the
-    new values are checked against (``aerodb regress``), and shown in the report.
+    The reference tables the new values are checked against, by kind of check
+    (:data:`aerodb.db.regress.CHECK_KINDS`)::
+
+        consistency = ["reference/solver_forcecoeffs.toml"]  # vs the solver's own output
+        closure = []                                          # vs a closed-form truth
+        validation = ["reference/table1.toml"]                # vs independent data
+        drift = ["baseline.toml"]                             # vs a frozen baseline
+        references = [...]                                    # kind taken from each table
+
+    A table's own ``[regress] kind`` must agree with the list it is in (a table
+    without one takes the list's kind; under ``references``, ``drift``).  The
+    synthetic MiRo tests are checked by closure against the renderer's truth
+    without being listed.  On load, every table's d, S, CG and moment
+    reference points must be the case's ([model]; the synthetic recipes'
+    ``calibre_m`` and ``cg_from_base_m`` too), or its ``[regress.transfer]``
+    must bring them there (:func:`aerodb.db.regress.check_reference_points`):
+    otherwise the case is refused, naming both values.
 
 ``[report]``
     ``baseline = "reference"`` (the configuration the differences are relative to).
@@ -51,7 +66,9 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from aerodb.errors import ConfigError
+from aerodb.db.io.toml_tables import read_toml
+from aerodb.db.regress import CHECK_KINDS, ReferencePoint, check_kind, check_reference_points
+from aerodb.errors import AerodbError, ConfigError
 from aerodb.identify.case_io import case_flow
 from cfd_postproc.case import CfdCase, parse_case
 from cfd_postproc.errors import CaseFileError
@@ -106,6 +123,14 @@ class StudyCase:
     baseline: str | None
     raw: Mapping[str, Any] = field(repr=False, default_factory=dict)
     miro_variant: str = "cavity"
+    check_kinds: Mapping[Path, str] = field(default_factory=dict)
+    """Per reference table, its kind of check (consistency, closure, validation, drift)."""
+    transfers: Mapping[Path, str] = field(default_factory=dict)
+    """Per reference table, the reference-point transfer it states ("" when none)."""
+
+    def references_of(self, kind: str) -> tuple[Path, ...]:
+        """The reference tables of one kind of check, in the case file's order."""
+        return tuple(p for p in self.references if self.check_kinds.get(p, "drift") == kind)
 
     @property
     def name(self) -> str:
@@ -169,7 +194,8 @@ def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTes
     if model not in ("planar", "epicyclic"):
         raise _err(where, f"key 'model' must be 'planar' or 'epicyclic', got {model!r}")
     frames = _frame_range(data, "frames", where, "")
-    tare = _frame_range(data, "tare", where, " (pair frames with the model at rest at zero attitude)")
+    tare = _frame_range(data, "tare", where,
+                        " (pair frames with the model at rest at zero attitude)")
     times = {}
     for key in ("t_start_s", "t_end_s"):
         v = data.get(key)
@@ -252,14 +278,23 @@ def load_study_case(path: str | Path) -> StudyCase:
         raise _err(where, f"duplicate test names {names}")
     if tests and cfd.model.iy_kg_m2 is None:
         raise ConfigError(f"{p} [model]: missing key 'iy_kg_m2' (needed to reduce MiRo tests)")
-    reg = data.get("regression", {})
-    rwhere = f"{p} [regression]"
-    if not isinstance(reg, Mapping) or sorted(set(reg) - {"references"}):
-        raise _err(rwhere, "only the key 'references' (a list of files) is allowed")
-    refs = reg.get("references", [])
-    if not isinstance(refs, list):
-        raise _err(rwhere, "'references' must be a list of files")
-    references = tuple(_file(base, r, rwhere, "references") for r in refs)
+    references, kinds = _references(data.get("regression", {}), f"{p} [regression]", base)
+    points = reference_point(cfd, f"{p} [model]")
+    transfers = {}
+    for ref_path in references:
+        try:
+            table = read_toml(ref_path)
+            transfers[ref_path] = check_reference_points(table, points)
+        except AerodbError as exc:
+            raise ConfigError(f"{p} [regression]: {exc}") from exc
+        own = table.regress.get("kind")
+        if own is not None and own != kinds[ref_path]:
+            raise ConfigError(f"{p} [regression]: {ref_path.name} is listed as a "
+                              f"{kinds[ref_path]} check but its [regress] kind is {own!r}")
+        if own is None:
+            check_kind(table)  # a table without a kind takes the list's
+    for t in tests:
+        _check_recipe_points(t, points, f"{where} tests {t.name!r} synthetic")
     report = data.get("report", {})
     if not isinstance(report, Mapping) or sorted(set(report) - {"baseline"}):
         raise _err(f"{p} [report]", "only the key 'baseline' is allowed")
@@ -269,4 +304,54 @@ def load_study_case(path: str | Path) -> StudyCase:
     variant = miro.get("variant", "cavity")
     if not isinstance(variant, str) or not variant:
         raise _err(where, f"key 'variant' must be a configuration name, got {variant!r}")
-    return StudyCase(p, cfd, tests, miro_flow, references, baseline, data, variant)
+    return StudyCase(p, cfd, tests, miro_flow, references, baseline, data, variant, kinds,
+                     transfers)
+
+
+def _references(reg: Any, where: str, base: Path) -> tuple[tuple[Path, ...], dict[Path, str]]:
+    """The ``[regression]`` lists: the tables in order and each one's kind of check."""
+    keys = {"references", *CHECK_KINDS}
+    if not isinstance(reg, Mapping) or sorted(set(reg) - keys):
+        raise _err(where, f"allowed keys: {', '.join(sorted(keys))} (each a list of files)")
+    order: list[Path] = []
+    kinds: dict[Path, str] = {}
+    for key in ("references", *CHECK_KINDS):
+        files = reg.get(key, [])
+        if not isinstance(files, list):
+            raise _err(where, f"{key!r} must be a list of files")
+        for f in files:
+            path = _file(base, f, where, key)
+            if path in kinds:
+                raise _err(where, f"{f!r} is listed twice ({kinds[path]} and {key})")
+            if key == "references":
+                try:
+                    kind = check_kind(read_toml(path))
+                except AerodbError as exc:
+                    raise ConfigError(f"{where}: {exc}") from exc
+            else:
+                kind = key
+            kinds[path] = kind
+            order.append(path)
+    return tuple(order), kinds
+
+
+def reference_point(cfd: CfdCase, where: str) -> ReferencePoint:
+    """The case's reference quantities: d, S, the CG, the base and the nose (x from the base)."""
+    m = cfd.model
+    cg, nose = m.x_from_base_m(m.cg_m), m.x_from_base_m(m.nose_m)
+    return ReferencePoint(d_m=m.d_m, area_m2=m.reference.area_m2,
+                          points_from_base_m={"cg": cg, "base": 0.0, "nose": nose},
+                          nose_from_base_m=nose, where=where)
+
+
+def _check_recipe_points(test: MiroTest, points: ReferencePoint, where: str) -> None:
+    """A synthetic recipe must render the case's model: its calibre and CG are the case's."""
+    if test.synthetic is None:
+        return
+    for key, ours, what in (("calibre_m", points.d_m, "calibre d"),
+                            ("cg_from_base_m", points.points_from_base_m["cg"],
+                             "centre of gravity (from the base)")):
+        v = test.synthetic.get(key)
+        if isinstance(v, int | float) and not isinstance(v, bool) and abs(v - ours) > 1e-6:
+            raise _err(where, f"{key} = {v:g} m differs from {points.where}'s {what} "
+                              f"{ours:g} m: the rendered truth would be about another point")

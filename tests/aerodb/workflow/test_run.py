@@ -42,6 +42,7 @@ value = {cm_alpha}
 moment_ref = "cg"
 
 [regress]
+kind = "closure"
 match = ["coefficient", "model", "variant", "moment_ref_label", "mach"]
 [regress.select]
 source_kind = "cfd"
@@ -61,7 +62,7 @@ def _case(tmp_path, cn_alpha=None):
     (tmp_path / "reference" / "closed_form.toml").write_text(ref)
     extra = textwrap.dedent("""
         [regression]
-        references = ["reference/closed_form.toml"]
+        closure = ["reference/closed_form.toml"]
         """)
     write_synthetic_case(tmp_path, extra=extra)
     text = (tmp_path / "case.toml").read_text().replace(
@@ -80,7 +81,7 @@ def test_run_commits_checks_and_reports(study):
     case, db, out = study
     res = run_study(case, db_url=db, out_dir=out)
     assert res.ingest.created and res.passed
-    assert res.regressions[0].n_compared == 2
+    assert res.regressions[0].n_compared == 2 and res.regressions[0].kind == "closure"
     with open_db(db) as d:
         df = query(d, coefficient="CNα", source_kind="cfd")
     a1 = math.radians(1.0)

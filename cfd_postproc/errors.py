@@ -206,6 +206,18 @@ class InvalidArgumentTypeError(InvalidArgumentError, TypeError):
     """An argument of the wrong type (or a write to a read-only mapping)."""
 
 
+class MissingInputError(CfdPostprocError, FileNotFoundError):
+    """A file or folder that is not there (the message names it)."""
+
+
+class NotAFileError(CfdPostprocError, IsADirectoryError):
+    """A folder where a file was expected."""
+
+
+class MissingDependencyError(CfdPostprocError, ImportError):
+    """An optional package a reader needs is not installed (the message says which)."""
+
+
 class UnknownConfigurationError(CfdPostprocError, KeyError):
     """A configuration (variant) name that the study does not have."""
 

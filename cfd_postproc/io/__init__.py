@@ -27,7 +27,7 @@ from typing import Literal
 
 import pandas as pd
 
-from ..errors import UnsupportedFormatError
+from ..errors import MissingInputError, UnsupportedFormatError
 from ..surface import Profile, Surface
 from ._common import head_bytes, is_time_name, strip_gz
 from .openfoam_forces import CoefficientHistory, ForceHistory, ForceSample
@@ -240,7 +240,7 @@ def detect_format(path: str | os.PathLike[str]) -> str:
     p = Path(path)
     if not p.exists():
         msg = f"{p}: no such file or directory"
-        raise FileNotFoundError(msg)
+        raise MissingInputError(msg)
     if p.is_dir():
         fmt = _detect_dir(p)
     elif p.suffix == ".foam":  # the usual empty marker file of a case

@@ -25,7 +25,9 @@ from ..errors import (
     ImplausibleValueError,
     InvalidArgumentError,
     MissingFieldError,
+    MissingInputError,
     NonFiniteDataError,
+    NotAFileError,
     TruncatedFileError,
     UnknownPatchError,
 )
@@ -87,10 +89,10 @@ def check_file(path: str | os.PathLike[str]) -> Path:
     p = Path(path)
     if not p.exists():
         msg = f"{p}: no such file or directory"
-        raise FileNotFoundError(msg)
+        raise MissingInputError(msg)
     if p.is_dir():
         msg = f"{p}: is a directory, a file was expected"
-        raise IsADirectoryError(msg)
+        raise NotAFileError(msg)
     if p.stat().st_size == 0:
         raise FormatError(p, "the file is empty", hint="re-export it from the solver")
     return p
@@ -270,7 +272,7 @@ def choose_time(
     """
     if len(times) == 0:
         msg = f"{where}: no {what} directories found"
-        raise FileNotFoundError(msg)
+        raise MissingInputError(msg)
     arr = np.asarray(sorted(times), dtype=float)
     if isinstance(time, str):
         if time != "latest":

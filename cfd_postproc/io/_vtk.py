@@ -928,20 +928,14 @@ def _tecplot_zone(lines: list[str], i: int, variables: list[str], path: Path) ->
                               check="declared count")
         npe = _NODES_PER[et]
     n_values = sum(n_elem if v in cell_vars else n_nodes for v in range(nv))
-    # gather the data tokens (with the line each starts on) up to the next record
-    toks: list[str] = []
-    tok_line: list[int] = []
+    # the zone's data: every token up to the next record (one split, no token loop)
     j = i
-    need = n_values + n_elem * npe
-    while j < len(lines) and len(toks) < need:
-        s = lines[j]
-        st = s.strip()
-        if st.upper().startswith(("ZONE", "TEXT", "GEOMETRY", "VARIABLES", "TITLE")):
-            break
-        words = st.split()
-        toks += words
-        tok_line += [j + 1] * len(words)
+    while j < len(lines) and not _RECORD_START.match(lines[j]):
         j += 1
+    chunk_lines = lines[i:j]
+    toks = "".join(chunk_lines).split()
+    tok_line = _TokenLines(chunk_lines, i + 1)
+    need = n_values + n_elem * npe
     if len(toks) < need:
         raise TruncatedFileError(
             path, f"zone {params.get('T', '')!r}: {need} values declared "
@@ -969,17 +963,21 @@ def _tecplot_zone(lines: list[str], i: int, variables: list[str], path: Path) ->
             n = n_elem if v in cell_vars else n_nodes
             per_var.append(vals[k : k + n])
             k += n
+    first = np.cumsum([0] + [n_elem if v in cell_vars else n_nodes for v in range(nv)])
     for v, name in enumerate(variables):
         arr = per_var[v]
-        if _COORD_VAR.match(name):
-            check_bounds(arr, COORDINATE_LIMIT, path, f"variable {name!r}",
-                         kinds="coordinate bound, m")
-        elif _PRESSURE_ARRAY.match(name):
-            check_bounds(arr, PRESSURE_LIMIT, path, f"variable {name!r}",
-                         kinds="pressure bound, Pa")
+        # the token of value r of variable v, for the line in a bound error
+        if pack in ("POINT", "FEPOINT"):
+            where = _Mapped(tok_line, lambda r, v=v: r * nv + v)
         else:
-            check_bounds(arr, VALUE_LIMIT, path, f"variable {name!r}",
-                         kinds="bound of any exported quantity")
+            where = _Mapped(tok_line, lambda r, v=v: int(first[v]) + r)
+        if _COORD_VAR.match(name):
+            limit, kind = COORDINATE_LIMIT, "coordinate bound, m"
+        elif _PRESSURE_ARRAY.match(name):
+            limit, kind = PRESSURE_LIMIT, "pressure bound, Pa"
+        else:
+            limit, kind = VALUE_LIMIT, "bound of any exported quantity"
+        check_bounds(arr, limit, path, f"variable {name!r}", kinds=kind, lines=where)
     if npe:
         conn = _strict_tokens(toks[n_values:], tok_line, n_values, path)
         if not np.array_equal(conn, np.round(conn)) or conn.min() < 1 or conn.max() > n_nodes:
@@ -990,7 +988,33 @@ def _tecplot_zone(lines: list[str], i: int, variables: list[str], path: Path) ->
     return j
 
 
-def _strict_tokens(toks: list[str], tok_line: list[int], first: int, path) -> np.ndarray:
+_RECORD_START = re.compile(r"\s*(ZONE|TEXT|GEOMETRY|VARIABLES|TITLE)\b", re.I)
+
+
+class _TokenLines:
+    """Line number of the k-th token of some lines, worked out only when asked (errors)."""
+
+    def __init__(self, lines: list[str], first_line: int):
+        self.lines, self.first_line = lines, first_line
+        self._ends: np.ndarray | None = None
+
+    def __getitem__(self, k: int) -> int:
+        if self._ends is None:
+            self._ends = np.cumsum([len(ln.split()) for ln in self.lines])
+        return self.first_line + int(np.searchsorted(self._ends, k, side="right"))
+
+
+class _Mapped:
+    """A :class:`_TokenLines` seen through an index map (value index -> token index)."""
+
+    def __init__(self, lines: _TokenLines, index):
+        self.lines, self.index = lines, index
+
+    def __getitem__(self, r: int) -> int:
+        return self.lines[self.index(r)]
+
+
+def _strict_tokens(toks: list[str], tok_line, first: int, path) -> np.ndarray:
     """Tecplot value tokens as float64: strict syntax, finite."""
     arr = strict_floats(toks, path, "the zone data", lambda k: (tok_line[first + k], None))
     bad = ~np.isfinite(arr)

@@ -39,6 +39,7 @@ from ..errors import (
     CfdPostprocError,
     CountMismatchError,
     FormatError,
+    MissingDependencyError,
     MissingFieldError,
     NonFiniteDataError,
 )
@@ -71,7 +72,7 @@ def _h5():
         import h5py
     except ImportError as exc:  # pragma: no cover - h5py is a dependency
         msg = "reading Fluent CFF files needs h5py (pip install h5py)"
-        raise ImportError(msg) from exc
+        raise MissingDependencyError(msg) from exc
     return h5py
 
 

@@ -29,7 +29,13 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Literal
 
-from ..errors import CountMismatchError, FormatError, InvalidArgumentError, MissingFieldError
+from ..errors import (
+    CountMismatchError,
+    FormatError,
+    InvalidArgumentError,
+    MissingFieldError,
+    MissingInputError,
+)
 from ..surface import SourceInfo, Surface
 from ._common import (
     choose_time,
@@ -216,7 +222,7 @@ def read_case(
     src_path = Path(path)
     if not src_path.exists():
         msg = f"{src_path}: no such file or directory"
-        raise FileNotFoundError(msg)
+        raise MissingInputError(msg)
     root = _case_root(src_path)
     where = str(root)
     if not (root / "system" / "controlDict").is_file():

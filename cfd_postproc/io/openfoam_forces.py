@@ -37,7 +37,13 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 
-from ..errors import FormatError, InvalidArgumentError, MissingFieldError, NonFiniteDataError
+from ..errors import (
+    FormatError,
+    InvalidArgumentError,
+    MissingFieldError,
+    MissingInputError,
+    NonFiniteDataError,
+)
 from ..surface import SourceInfo
 from ._common import (
     VALUE_LIMIT,
@@ -357,7 +363,7 @@ def _gather(path: str | os.PathLike[str], bases: tuple[str, ...]) -> list[Path]:
     p = Path(path)
     if not p.exists():
         msg = f"{p}: no such file or directory"
-        raise FileNotFoundError(msg)
+        raise MissingInputError(msg)
     if p.is_file():
         return [p]
     dirs = [d for d in p.iterdir() if d.is_dir() and is_time_name(d.name)]

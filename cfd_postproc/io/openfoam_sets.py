@@ -24,7 +24,7 @@ from pathlib import Path
 
 import pandas as pd
 
-from ..errors import FormatError, MissingFieldError
+from ..errors import FormatError, MissingFieldError, MissingInputError
 from ..surface import Profile, SourceInfo
 from ._common import (
     check_file,
@@ -147,7 +147,7 @@ def read_sets(
     p = Path(path)
     if not p.exists():
         msg = f"{p}: no such file or directory"
-        raise FileNotFoundError(msg)
+        raise MissingInputError(msg)
     field = pressure_field or "p"
     tdir = resolve_time_dir(p, time)
     files = [tdir] if tdir.is_file() else sorted(

@@ -32,7 +32,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from ..errors import FormatError, MissingConnectivityError, MissingFieldError
+from ..errors import FormatError, MissingConnectivityError, MissingFieldError, MissingInputError
 from ..surface import SourceInfo, Surface
 from ._common import (
     check_file,
@@ -121,10 +121,8 @@ def resolve_time_dir(path: Path, time: str | float) -> Path:
     if not subdirs:
         return path
     t = choose_time([float(d.name) for d in subdirs], time, str(path))
-    for d in subdirs:
-        if abs(float(d.name) - t) <= 1e-9 * max(1.0, abs(t)):
-            return d
-    raise AssertionError("unreachable")  # pragma: no cover
+    # choose_time returns one of the times given, so a folder matches
+    return next(d for d in subdirs if abs(float(d.name) - t) <= 1e-9 * max(1.0, abs(t)))
 
 
 def _patch_name(file: Path) -> str:
@@ -171,7 +169,7 @@ def read_surfaces(
     p = Path(path)
     if not p.exists():
         msg = f"{p}: no such file or directory"
-        raise FileNotFoundError(msg)
+        raise MissingInputError(msg)
     field = pressure_field or "p"
     tdir = resolve_time_dir(p, time)
     if tdir.is_file():

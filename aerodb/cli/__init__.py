@@ -27,6 +27,10 @@ __all__ = ["COMMANDS", "cli", "main", "run_safely"]
 COMMANDS: dict[str, tuple[str, str]] = {
     # name: ("module:attribute", the one-line help `aerodb --help` shows without importing it)
     # coefficient database (aerodb.cli.db)
+    "compare": (
+        "aerodb.cli.db:compare_cmd",
+        "One coefficient across variants, sources, methods and tests: table and plot.",
+    ),
     "diff": ("aerodb.cli.db:diff_cmd", "Values added, removed and changed between two commits."),
     "export": (
         "aerodb.cli.db:export_cmd",

@@ -1,7 +1,7 @@
 """``aerodb`` subcommands of the coefficient database (registered in :mod:`aerodb.cli`).
 
 ``init``, ``ingest``, ``query``, ``log``, ``diff``, ``tag``, ``revert``,
-``export`` and ``regress``.  The database is the group option ``--db`` (env
+``export``, ``regress`` and ``compare``.  The database is the group option ``--db`` (env
 ``AERODB_URL``, default ``./aerodb.sqlite``).  Exit codes: 0 success; 1 bad data,
 a failed regression or a database error (message on stderr); 2 bad usage.
 """
@@ -20,6 +20,7 @@ import pandas as pd
 
 from aerodb.cli import DEFAULT_DB, run_safely
 from aerodb.db import vocabulary as voc
+from aerodb.db.compare import compare
 from aerodb.db.dialect import redact
 from aerodb.db.export import FORMATS, export, records_from_frame
 from aerodb.db.ingest import ingest_records
@@ -31,6 +32,7 @@ from aerodb.db.regress import regress
 from aerodb.db.store import Commit, Database, open_db
 
 __all__ = [
+    "compare_cmd",
     "diff_cmd",
     "export_cmd",
     "ingest_cmd",
@@ -774,3 +776,65 @@ def regress_cmd(
                    f"(as of {rep.commit.short}){moved}")
     if not rep.passed and (rep.gates or rep.n_compared == 0):
         ctx.exit(1)
+
+
+# --------------------------------------------------------------- compare
+_COMMA_LISTS = ("configuration", "variant", "source_kind", "method", "moment_ref")
+"""Filters of ``compare`` that also take a comma list (``--variant reference,cavity``);
+``--test`` keeps its meaning (a comma list is a set of tests)."""
+
+
+@click.command("compare")
+@_filter_options
+@click.option(
+    "--as-of", "as_of", default=None, help="Commit, tag, HEAD~N or ISO time [default: HEAD]."
+)
+@click.option(
+    "--out",
+    "outs",
+    multiple=True,
+    type=click.Path(dir_okay=False, writable=True),
+    help="Write the plot: PATH.png or PATH.svg; repeatable.",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the comparison as JSON.")
+@click.pass_context
+@_safe
+def compare_cmd(
+    ctx: click.Context, as_of: str | None, outs: tuple[str, ...], as_json: bool, **filters: Any
+) -> None:
+    """One coefficient across variants, sources, methods and tests: a table and a plot.
+
+    Exactly one --coef.  Values are shown in SI (per radian, rates in q·d/V) with
+    their 95 % interval (stated, or ±1.96 σ from the stated uncertainty); --out
+    writes the plot with these bars (PNG or SVG by the suffix).  --variant,
+    --source, --config, --method and --moment-ref take comma lists too.
+
+    \b
+    Example:
+      aerodb compare --coef Cmα --moment-ref cg --variant reference,cavity
+      aerodb compare --coef cm_q --source synthetic,wind_tunnel --out cmq.svg --json
+    """
+    coefs = list(filters.pop("coefficient") or ())
+    if len(coefs) != 1:
+        raise click.UsageError("compare needs exactly one --coef (e.g. --coef Cmα)")
+    for key in _COMMA_LISTS:
+        vals = filters.get(key) or ()
+        filters[key] = tuple(v.strip() for item in vals for v in item.split(",") if v.strip())
+    for out in outs:
+        if not out.lower().endswith((".png", ".svg")):
+            raise click.UsageError(f"--out {out}: the plot is written as .png or .svg")
+    with _db(ctx) as db:
+        head = db.resolve("HEAD" if as_of is None else as_of)
+        df = query(db, as_of=head, coefficient=coefs, **_filters(**filters))
+    table, fig = compare(df, coefs[0], title=f"{coefs[0]} as of {head.short}")
+    written = []
+    for out in outs:
+        fig.savefig(out, format=out.lower().rsplit(".", 1)[1])
+        written.append(out)
+    if as_json:
+        _echo_json({"coefficient": table["coefficient"].iloc[0], "commit": head.id,
+                    "values": json.loads(table.to_json(orient="records")), "plots": written})
+        return
+    _echo_table(table[["label", "value", "unit", "low", "high", "bar", "commit"]])
+    for out in written:
+        click.echo(f"plot written to {out}")

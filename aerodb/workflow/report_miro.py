@@ -7,6 +7,7 @@ import numpy as np
 import pandas as pd
 
 from aerodb.db.io.toml_tables import read_toml
+from aerodb.db.records import CoefficientRecord
 from aerodb.errors import AerodbError
 from aerodb.identify.plot import draw_fit
 from aerodb.report.document import Report
@@ -21,21 +22,33 @@ from aerodb.workflow.studycase import StudyCase
 __all__ = ["add_miro_sections"]
 
 
-def _published(case: StudyCase) -> dict[str, dict[str, float]]:
-    """Published Cmα / Cmq+Cmα̇ per test number (e.g. the paper's Table 2), if the case has it."""
-    out: dict[str, dict[str, float]] = {}
+def _published_records(case: StudyCase) -> list[CoefficientRecord]:
+    """The Cmα and Cmq+Cmα̇ of the case's reference tables (unreadable tables left out)."""
+    out = []
     folder = case.folder / "reference"
     for path in sorted(folder.glob("*.toml")) if folder.is_dir() else []:
         try:
             table = read_toml(path)
         except AerodbError:
             continue
-        for r in table.records:
-            if r.coefficient not in ("Cmα", "Cmq+Cmα̇"):
-                continue
-            key = r.source.test_number or r.source.kind.replace("_", " ")
-            col = "cm_alpha" if r.coefficient == "Cmα" else "cm_q"
-            out.setdefault(key, {})[col] = r.value_si
+        out += [r for r in table.records if r.coefficient in ("Cmα", "Cmq+Cmα̇")]
+    return out
+
+
+def _published_points(case: StudyCase) -> set[str]:
+    """The CGs the published Cmα / Cmq+Cmα̇ are about (``0.104 m from the base``)."""
+    return {f"{r.moment_ref_x_m:g} m from the {r.moment_ref_datum}"
+            for r in _published_records(case)
+            if r.moment_ref == "cg" and r.moment_ref_x_m is not None}
+
+
+def _published(case: StudyCase) -> dict[str, dict[str, float]]:
+    """Published Cmα / Cmq+Cmα̇ per test number (e.g. the paper's Table 2), if the case has it."""
+    out: dict[str, dict[str, float]] = {}
+    for r in _published_records(case):
+        key = r.source.test_number or r.source.kind.replace("_", " ")
+        col = "cm_alpha" if r.coefficient == "Cmα" else "cm_q"
+        out.setdefault(key, {})[col] = r.value_si
     return out
 
 
@@ -94,6 +107,17 @@ def add_miro_sections(report: Report, case: StudyCase, miro: MiroResult) -> None
     report.table(pd.DataFrame(rows), "Per test, pooled (mean of the tests, t-interval) and "
                                      "joint fit (shared Cmα, Cmq); published values beside "
                                      "(pooled row: free flight)", index=False)
+    m = case.cfd.model
+    ours = f"{m.x_from_base_m(m.cg_m):g} m from the base"
+    points = _published_points(case) - {ours}
+    if points:
+        report.paragraph(
+            f"The published values are as printed, about {', '.join(sorted(points))}; ours are "
+            f"about the case's CG, {ours}. A rendered test's truth follows from its frequency "
+            "and damping through Eqs 13-14, which hold about the rig's pivot wherever it is: "
+            "the closure check compares with that truth, never with the printed values; the "
+            "validation check compares the CFD with the printed values transferred to the "
+            "case's CG.", note=True)
     prov = []
     for t in miro.tests:
         if t.synthetic is not None:

@@ -12,8 +12,7 @@ from click.testing import CliRunner
 
 from aerodb.cli import cli
 from aerodb.identify import identify, read_attitude_record
-
-from .conftest import damped, paper_ab
+from tests.aerodb.identify.conftest import damped, paper_ab
 
 PAPER = ["--mach", "2", "--p-inf", "51122", "--t-inf", "166.7", "--d", "0.04", "--iy", "9.3e-4"]
 

@@ -26,9 +26,9 @@ from aerodb.workflow.coefficient_records import cfd_records
 from cfd_postproc.case import load_case
 from cfd_postproc.cli import cli as cfd_cli
 from cfd_postproc.study import analyse_case
+from tests.aerodb.identify.conftest import damped, paper_ab
 
 from ...cfd_postproc.synthetic import X_CG, L, _exact, write_synthetic_case
-from ..identify.conftest import damped, paper_ab
 
 REPO = Path(__file__).resolve().parents[3]
 CASE = REPO / "cases" / "drev_isl_m2"

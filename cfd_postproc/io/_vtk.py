@@ -204,14 +204,27 @@ def _line_of(raw: bytes, pos: int) -> int:
     return raw.count(b"\n", 0, max(0, pos)) + 1
 
 
-def _legacy_floats(tokens: list[bytes], path, what: str, raw: bytes, pos: int) -> np.ndarray:
-    """Legacy ASCII tokens as float64, strictly (errors name the line)."""
-    words = b" ".join(tokens).decode("latin-1").split()
+def _legacy_floats(tokens: list[bytes], path, what: str, raw: bytes, pos: int,
+                   end: int | None = None) -> np.ndarray:
+    """ASCII value tokens (of ``raw[pos:end]``) as float64, strictly; errors name the line.
+
+    Good input costs one bytes regex search and one numpy conversion.
+    """
+    chunk = raw[pos:end] if end is not None else b" ".join(tokens)
+    if _BAD_NUMBER_BYTES.search(chunk) is None:
+        try:
+            return np.array(tokens, dtype=np.float64)
+        except ValueError:
+            pass
+    words = [t.decode("latin-1") for t in tokens]
 
     def locate(k: int) -> tuple[int, None]:
         return _line_of(raw, raw.find(tokens[k], pos)), None
 
     return strict_floats(words, path, what, locate)
+
+
+_BAD_NUMBER_BYTES = re.compile(rb"[^0-9eE+\-.\s]")
 
 
 def _check_values(arr: np.ndarray, path, what: str, name: str, byte: int | None = None) -> None:
@@ -320,8 +333,9 @@ class _Legacy:
             if self.pos < len(self.raw) and self.raw[self.pos : self.pos + 1] == b"\n":
                 self.pos += 1
             return arr.astype(np.float64 if dt.kind == "f" else np.int64)
+        start = self.pos
         tokens = self._tokens(n, what)
-        arr = _legacy_floats(tokens, self.path, what, self.raw, self.pos)
+        arr = _legacy_floats(tokens, self.path, what, self.raw, start, self.pos)
         if vt in ("float", "double"):
             return arr
         if not np.array_equal(arr, np.round(arr)):
@@ -330,33 +344,34 @@ class _Legacy:
         return arr.astype(np.int64)
 
     def _tokens(self, n: int, what: str) -> list[bytes]:
-        out: list[bytes] = []
+        """The ``n`` ASCII value tokens at the cursor: everything up to the next line that
+        starts with a letter (a keyword or a field array's name), which must be exactly
+        ``n`` tokens; one regex search and one split, no loop over lines.
+        """
         raw = self.raw
-        start = self.pos
-        while len(out) < n:
-            if self.pos >= len(raw):
+        m = _WORD_LINE.search(raw, self.pos)
+        end = m.start() if m else len(raw)
+        out = raw[self.pos:end].split()
+        if len(out) < n:
+            if m is None:
                 raise TruncatedFileError(
                     self.path, f"{what}: {n} values declared, the file ends after {len(out)}",
                     line=_line_of(raw, len(raw)), check="declared count")
-            end = raw.find(b"\n", self.pos)
-            end = len(raw) if end < 0 else end
-            chunk = raw[self.pos:end].split()
-            need = n - len(out)
-            if len(chunk) > need:
-                raise CountMismatchError(
-                    self.path, f"{what}: {n} values declared, a line holds more",
-                    line=_line_of(raw, self.pos), check="declared count")
-            if chunk and chunk[0][:1].isalpha() and chunk[0].upper().decode(
-                    "latin-1") in (*_CELL_SECTIONS, *_ATTR_KEYS, "POINTS", "POINT_DATA",
-                                   "CELL_DATA", "CELL_TYPES", "OFFSETS", "CONNECTIVITY"):
-                raise CountMismatchError(
-                    self.path, f"{what}: {n} values declared, {len(out)} found before the "
-                    f"next section {chunk[0].decode('latin-1')!r}",
-                    line=_line_of(raw, self.pos), check="declared count")
-            out += chunk
-            self.pos = end + 1
-        del start
+            word = raw[m.start():m.start() + 40].split()[0].decode("latin-1")
+            raise CountMismatchError(
+                self.path, f"{what}: {n} values declared, {len(out)} found before the "
+                f"next section {word!r}", line=_line_of(raw, m.start()),
+                check="declared count")
+        if len(out) > n:
+            raise CountMismatchError(
+                self.path, f"{what}: {n} values declared, {len(out)} found",
+                line=_line_of(raw, self.pos), check="declared count")
+        self.pos = end
         return out
+
+
+_WORD_LINE = re.compile(rb"^[ \t]*[A-Za-z_]", re.MULTILINE)
+"""A line that starts with a letter: a section keyword or an array name, never a value."""
 
 
 def _int(word: str, cur: _Legacy, at: int, what: str) -> int:

@@ -765,7 +765,7 @@ def regress_cmd(
         parts = [f"{int(counts.get(k, 0))} {k.lower()}" for k in statuses]
         if counts.get("refused", 0):
             parts.append(f"{int(counts['refused'])} refused")
-        if rep.gates:
+        if rep.gates or rep.n_compared == 0:
             verdict = "PASSED" if rep.passed else "FAILED"
         else:
             verdict = ("VALIDATED (all inside the combined uncertainty)" if rep.passed

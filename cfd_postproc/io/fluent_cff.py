@@ -198,8 +198,10 @@ def read_cff(
             k = int(np.flatnonzero(~np.isfinite(h5_values))[0])
             raise NonFiniteDataError(f"{dat}: face field {field!r} has NaN or inf (face id "
                                      f"{k + 1}); the solver diverged or the file is damaged")
-        check_bounds(h5_values, PRESSURE_LIMIT if field == "SV_P" else VALUE_LIMIT, dat,
-                     f"face field {field!r}", kinds="pressure bound, Pa")
+        pressure = field == "SV_P"
+        check_bounds(h5_values, PRESSURE_LIMIT if pressure else VALUE_LIMIT, dat,
+                     f"face field {field!r}", kinds="pressure bound, Pa" if pressure
+                     else "bound of any exported quantity")
     with vtk_reading(p, "VTK's FLUENT CFF reader"):
         reader = pv.FLUENTCFFReader(str(p))
         reader.reader.ReadFacesOn()

@@ -487,6 +487,7 @@ def transferred(
         return ref, [""] * len(ref.records), ""
     x_b, datum = spec["x_m"], spec["datum"]
     records, checks, refused, moved_from = [], [], [], set()
+    n_moved = 0
     for rec, check in zip(ref.records, ref.checks, strict=True):
         why = ""
         cfg = rec.configuration
@@ -518,13 +519,18 @@ def transferred(
                 note = (f"transferred from {x_a:g} m to {x_b:g} m (from the {datum}) with "
                         f"CNα {cn:g}/rad: {rec.value:g} → {value:.4g}")
                 new = replace(new, value=value, moment_ref_x_m=x_b)
+                n_moved += 1
                 check = {**check, "transfer_note": note, "printed": rec.value}
         records.append(new)
         checks.append(check)
         refused.append(why)
-    src = f" (CNα: {spec['source']})" if spec["source"] else ""
+    if n_moved:
+        src = f" with CNα of {spec['source']}" if spec["source"] else ""
+        what = f" ({n_moved} Cmα moved{src})"
+    else:
+        what = " (the CG only: no value is about it, values about other points unchanged)"
     text = (f"transferred from {', '.join(f'{x:g} m' for x in sorted(moved_from))} to "
-            f"{x_b:g} m from the {datum}{src}" if moved_from else "")
+            f"{x_b:g} m from the {datum}{what}" if moved_from else "")
     return replace(ref, records=tuple(records), checks=tuple(checks)), refused, text
 
 

@@ -56,7 +56,9 @@ def add_cfd_sections(
         table[label] = [vals.get(k, np.nan) for k in ("cx0", "cn_alpha", "cm_alpha_base",
                                                       "cm_alpha_cg")]
     report.table(table, "Coefficients per configuration, differences to the baseline in %, "
-                        "and reference values. '[profiles]' columns: the profile method.")
+                        "and reference values (Cmα about the case's CG: moved there where "
+                        "their table states a transfer, see Checks). '[profiles]' columns: "
+                        "the profile method.")
     from cfd_postproc.profile_method import ASSUMPTIONS
 
     report.paragraph("The profile method (coefficients from the upper and lower inclination-"

@@ -32,7 +32,7 @@ from aerodb.errors import AerodbError, WorkflowError
 from aerodb.identify import ModelReference, attitude_record, identify, joint_fit, pool, table2
 from aerodb.identify.coefficients import cm_alpha_from_b, cm_q_from_a
 from aerodb.identify.result import IdentificationResult, JointResult, Pooled
-from aerodb.stereo.attitude.table import tare, write_attitude
+from aerodb.stereo.attitude.table import table_digest, tare, write_attitude
 from aerodb.workflow.cache import StepCache, hash_inputs
 from aerodb.workflow.coefficient_records import miro_records
 from aerodb.workflow.studycase import MiroTest, StudyCase
@@ -163,10 +163,11 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
         return identify(record, flow, ref, model=test.model, t_start_s=test.t_start_s,
                         t_end_s=test.t_end_s, label=test.name)
 
-    ident = cache.get_or_compute("miro-identify", {"attitude": record.sha256 or ""}, id_params,
+    ident = cache.get_or_compute("miro-identify", {"attitude": table_digest(table)}, id_params,
                                  do_identify)
     inputs = dict(inputs)
-    inputs[str(attitude_path)] = record.sha256 or ""
+    # by content, not by where this run wrote it: another --out must not make a new commit
+    inputs[f"attitude table of test {test.name}"] = table_digest(table)
     return MiroTestResult(test, table, attitude_path, ident, inputs, synthetic, truth, stats)
 
 

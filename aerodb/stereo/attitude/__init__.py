@@ -42,6 +42,7 @@ __getattr__, __dir__, __all__ = attach(
             "pose_fit_table",
             "read_attitude",
             "read_table",
+            "table_digest",
             "table_rotations",
             "tare",
             "write_attitude",

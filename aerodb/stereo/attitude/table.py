@@ -22,6 +22,7 @@ Writes are atomic (a temporary file renamed into place).
 
 from __future__ import annotations
 
+import hashlib
 import json
 import os
 import tempfile
@@ -49,6 +50,7 @@ __all__ = [
     "read_attitude",
     "read_table",
     "table_rotations",
+    "table_digest",
     "tare",
     "write_attitude",
 ]
@@ -234,6 +236,23 @@ def check_attitude_table(table: pd.DataFrame, source: str | None = None) -> pd.D
 def table_rotations(table: pd.DataFrame) -> NDArray:
     """(F, 3, 3) body→tunnel rotations from the ``r11 … r33`` columns of an attitude table."""
     return table[list(_MATRIX_COLUMNS)].to_numpy(dtype=float).reshape(-1, 3, 3)
+
+
+def table_digest(table: pd.DataFrame) -> str:
+    """SHA-256 of an attitude table's content: its column names and values, not its metadata.
+
+    Two tables with the same frames, times and poses have the same digest
+    whatever their ``attrs`` hold (the tracking statistics carry wall times, so
+    the bytes of two Parquet files of the same result differ); provenance that
+    must not change with where or when a run wrote its files uses this.
+    """
+    h = hashlib.sha256()
+    for name in table.columns:
+        col = table[name].to_numpy()
+        h.update(str(name).encode())
+        h.update(str(col.dtype).encode())
+        h.update(np.ascontiguousarray(col).tobytes())
+    return h.hexdigest()
 
 
 def pose_fit_table(fit: PoseFit, **kwargs: Any) -> pd.DataFrame:

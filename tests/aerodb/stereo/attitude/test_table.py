@@ -87,3 +87,13 @@ def test_errors(tmp_path: Path, table: pd.DataFrame) -> None:
         read_attitude(junk)
     with pytest.raises(InputFileError, match="attitude table not found"):
         read_attitude(tmp_path / "none.parquet")
+
+
+def test_table_digest_is_of_the_content_not_the_metadata(table: pd.DataFrame) -> None:
+    from aerodb.stereo.attitude.table import table_digest
+
+    other = table.copy()
+    other.attrs = {"tracking": {"wall_s": 1.234}, "calibration": "/somewhere/else.json"}
+    assert table_digest(other) == table_digest(table)
+    other.loc[3, "pitch_deg"] += 1e-12
+    assert table_digest(other) != table_digest(table)

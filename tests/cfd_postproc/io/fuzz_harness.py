@@ -309,16 +309,21 @@ def _numeric_shape(line: bytes) -> int | None:
 
 
 def _payload_shape(line: bytes) -> int | None:
-    """The length of a line that is one base64 payload (XML VTK inline data), else None."""
+    """1 for a line that is one base64 payload (XML VTK inline data), else None.
+
+    Payloads carry no array name: two of them swapped that still pass the size
+    checks (the same decoded size; compressed lengths may differ) put valid
+    data under the other array's name, which nothing in the file can reveal.
+    """
     import re
 
     s = line.strip()
-    return len(s) if s and re.fullmatch(rb"[A-Za-z0-9+/=]+", s) else None
+    return 1 if len(s) >= 8 and re.fullmatch(rb"[A-Za-z0-9+/=]+", s) else None
 
 
 def same_shape_swap(original: bytes, mutated: bytes, stream: bool = False) -> bool:
     """Whether ``mutated`` is ``original`` with two lines of one shape swapped: lines of
-    the same count of numbers and nothing else, or base64 payloads of one length."""
+    the same count of numbers and nothing else, or two base64 payloads."""
     a, b = _lines(original), _lines(mutated)
     if len(a) != len(b):
         return False

@@ -139,3 +139,18 @@ def pytest_sessionfinish(session: pytest.Session) -> None:
     if not path or hasattr(session.config, "workerinput"):
         return  # xdist workers' reports reach the controller, which writes the file
     Path(path).write_text(json.dumps(_SKIPS, indent=1) + "\n")
+
+
+@pytest.fixture(autouse=True, scope="session")
+def _render_cache(tmp_path_factory):
+    """Rendered recordings of the tests go to a folder of this session (per xdist worker),
+    never to the user's shared render cache (aerodb.workflow.cache.RenderCache)."""
+    from aerodb.workflow.cache import RENDER_CACHE_ENV
+
+    old = os.environ.get(RENDER_CACHE_ENV)
+    os.environ[RENDER_CACHE_ENV] = str(tmp_path_factory.mktemp("renders"))
+    yield
+    if old is None:
+        os.environ.pop(RENDER_CACHE_ENV, None)
+    else:
+        os.environ[RENDER_CACHE_ENV] = old

@@ -23,7 +23,7 @@ from typing import Any, TypeVar
 from aerodb import __version__
 from cfd_postproc.digest import sha256_file
 
-__all__ = ["StepCache", "StepRecord", "hash_inputs"]
+__all__ = ["RenderCache", "StepCache", "StepRecord", "hash_inputs"]
 
 T = TypeVar("T")
 
@@ -102,3 +102,72 @@ class StepCache:
         os.replace(tmp, path)
         self.log.append(StepRecord(step, key, computed=True, seconds=dt))
         return value
+
+
+RENDER_CACHE_ENV = "AERODB_RENDER_CACHE"
+"""Environment variable naming the folder of rendered synthetic recordings."""
+
+RENDER_CACHE_MAX_ENV = "AERODB_RENDER_CACHE_GB"
+"""Environment variable bounding that folder's size [GB] (default :data:`RENDER_CACHE_GB`)."""
+
+RENDER_CACHE_GB = 8.0
+"""Default bound of the render cache [GB]: the bundled case's three tests take ~1.6 GB."""
+
+
+@dataclass
+class RenderCache:
+    """Rendered synthetic recordings, shared between runs and bounded in size.
+
+    One folder per recipe (its content key) under ``root``: by default
+    ``$AERODB_RENDER_CACHE``, else ``$XDG_CACHE_HOME/aerodb/renders``, else
+    ``~/.cache/aerodb/renders`` — outside any report folder, so reports with
+    another ``--out`` reuse the renders, and deleting a report never loses
+    them.  :meth:`prune` keeps the folder under ``max_bytes`` by deleting the
+    least recently used renders first (their use is the folder's mtime, which
+    :meth:`folder` refreshes), never the one being used.
+    """
+
+    root: Path
+    max_bytes: int
+
+    @classmethod
+    def default(cls) -> RenderCache:
+        """The cache named by the environment (see the class docstring)."""
+        env = os.environ.get(RENDER_CACHE_ENV)
+        if env:
+            root = Path(env)
+        else:
+            base = os.environ.get("XDG_CACHE_HOME") or str(Path.home() / ".cache")
+            root = Path(base) / "aerodb" / "renders"
+        gb = float(os.environ.get(RENDER_CACHE_MAX_ENV, RENDER_CACHE_GB))
+        return cls(root, int(gb * 1e9))
+
+    def folder(self, key: str) -> Path:
+        """The folder of the render with content key ``key`` (made, and marked as used)."""
+        d = self.root / key[:16]
+        d.mkdir(parents=True, exist_ok=True)
+        os.utime(d)
+        return d
+
+    def prune(self, keep: Path | None = None) -> list[Path]:
+        """Delete the least recently used renders until the cache fits; return those deleted."""
+        import shutil
+
+        if not self.root.is_dir():
+            return []
+        entries = []
+        for d in self.root.iterdir():
+            if d.is_dir():
+                size = sum(f.stat().st_size for f in d.rglob("*") if f.is_file())
+                entries.append((d.stat().st_mtime, d, size))
+        total = sum(e[2] for e in entries)
+        deleted = []
+        for _, d, size in sorted(entries, key=lambda e: e[0]):
+            if total <= self.max_bytes:
+                break
+            if keep is not None and d.resolve() == Path(keep).resolve():
+                continue
+            shutil.rmtree(d, ignore_errors=True)
+            total -= size
+            deleted.append(d)
+        return deleted

@@ -33,7 +33,7 @@ from aerodb.identify import ModelReference, attitude_record, identify, joint_fit
 from aerodb.identify.coefficients import cm_alpha_from_b, cm_q_from_a
 from aerodb.identify.result import IdentificationResult, JointResult, Pooled
 from aerodb.stereo.attitude.table import table_digest, tare, write_attitude
-from aerodb.workflow.cache import StepCache, hash_inputs
+from aerodb.workflow.cache import RenderCache, StepCache, hash_inputs
 from aerodb.workflow.coefficient_records import miro_records
 from aerodb.workflow.studycase import MiroTest, StudyCase
 from cfd_postproc.digest import sha256_file
@@ -116,12 +116,14 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
     synthetic = truth = None
     if test.is_synthetic:
         recipe = SyntheticRecipe.from_mapping(test.synthetic, where=f"{where} synthetic")
-        folder = cache.root / "recordings"
+        renders = RenderCache.default()  # shared between runs, bounded (README)
 
         def render() -> Any:
-            key = cache.key("miro-render", {}, recipe.to_mapping())
-            return render_recipe(recipe, folder / key[:16], executor=executor,
-                                 progress=_progress_bar(say, f"rendering {test.name}"))
+            folder = renders.folder(cache.key("miro-render", {}, recipe.to_mapping()))
+            rec = render_recipe(recipe, folder, executor=executor,
+                                progress=_progress_bar(say, f"rendering {test.name}"))
+            renders.prune(keep=folder)
+            return rec
 
         synthetic = cache.get_or_compute(
             "miro-render", {}, recipe.to_mapping(), render,

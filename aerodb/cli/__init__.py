@@ -22,7 +22,7 @@ import click
 
 from aerodb.errors import AerodbError
 
-__all__ = ["COMMANDS", "cli", "main", "run_safely"]
+__all__ = ["COMMANDS", "cli", "hoist_group_options", "main", "run_safely"]
 
 COMMANDS: dict[str, tuple[str, str]] = {
     # name: ("module:attribute", the one-line help `aerodb --help` shows without importing it)
@@ -85,6 +85,16 @@ class LazyGroup(click.Group):
         module = importlib.import_module(module_name)
         return getattr(module, attr)
 
+    def parse_args(self, ctx: click.Context, args: list[str]) -> list[str]:
+        """Take the group's ``--db`` wherever the user put it: ``aerodb log --db X`` works
+        as ``aerodb --db X log`` does, for every subcommand without a ``--db`` of its own.
+        """
+        return super().parse_args(ctx, hoist_group_options(args, self.commands_with_db()))
+
+    def commands_with_db(self) -> set[str]:
+        """Subcommands that take ``--db`` themselves (``run``): their own option wins."""
+        return {"run"}
+
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         """List the subcommands with their stored one-line help: nothing is imported."""
         rows = [(name, COMMANDS[name][1]) for name in self.list_commands(ctx) if name in COMMANDS]
@@ -117,6 +127,34 @@ def cli(ctx: click.Context, db_url: str) -> None:
     """
     ctx.ensure_object(dict)
     ctx.obj["db_url"] = db_url
+
+
+def hoist_group_options(args: list[str], own_db: set[str]) -> list[str]:
+    """``args`` with a ``--db URL`` (or ``--db=URL``) given after the subcommand moved before
+    it, unless that subcommand has a ``--db`` of its own or the user ended the options.
+    """
+    names = set(COMMANDS)
+    pos = next((i for i, a in enumerate(args) if a in names), None)
+    if pos is None or args[pos] in own_db:
+        return list(args)
+    head, tail, moved = list(args[: pos + 1]), [], []
+    rest = args[pos + 1 :]
+    i = 0
+    while i < len(rest):
+        a = rest[i]
+        if a == "--":
+            tail.extend(rest[i:])
+            break
+        if a == "--db" and i + 1 < len(rest):
+            moved += [a, rest[i + 1]]
+            i += 2
+            continue
+        if a.startswith("--db="):
+            moved.append(a)
+        else:
+            tail.append(a)
+        i += 1
+    return head[:pos] + moved + head[pos:] + tail
 
 
 def run_safely(func: Any, *args: Any, **kwargs: Any) -> Any:

@@ -287,7 +287,7 @@ def triangulate_cmd(calib_path, points, out, method, as_json) -> None:
     """Triangulate paired image points (CSV frame,marker,u1,v1,u2,v2 [px]; integers for
     frame and marker).
 
-    Writes frame,marker,X,Y,Z [m],residual_px,reproj1_px,reproj2_px; the
+    Writes frame,marker,x_m,y_m,z_m (calibration axes),residual_px,reproj1_px,reproj2_px; the
     residual is the RMS reprojection error over both cameras (quality flag).
 
     \b
@@ -308,7 +308,7 @@ def triangulate_cmd(calib_path, points, out, method, as_json) -> None:
         with outp.open("w", newline="", encoding="utf-8") as fh:
             w = csv.writer(fh)
             w.writerow(
-                ["frame", "marker", "X", "Y", "Z", "residual_px", "reproj1_px", "reproj2_px"]
+                ["frame", "marker", "x_m", "y_m", "z_m", "residual_px", "reproj1_px", "reproj2_px"]
             )
             for k in range(len(frame)):
                 w.writerow(

@@ -34,3 +34,22 @@ def test_help_imports_no_subcommand_and_no_numerics():
     lines = out.stdout.strip().splitlines()
     assert json.loads(lines[-1]) == []
     assert all(name in out.stdout for name in COMMANDS)
+
+
+def test_db_is_taken_where_users_put_it(tmp_path):
+    """`aerodb log --db X` is `aerodb --db X log` (issue 19); `run` keeps its own --db."""
+    from click.testing import CliRunner
+
+    from aerodb.cli import hoist_group_options
+
+    assert hoist_group_options(["log", "--db", "x.sqlite", "-n", "2"], {"run"}) == [
+        "--db", "x.sqlite", "log", "-n", "2"]
+    assert hoist_group_options(["query", "--db=y"], {"run"}) == ["--db=y", "query"]
+    assert hoist_group_options(["run", "case", "--db", "z"], {"run"}) == ["run", "case", "--db", "z"]
+    assert hoist_group_options(["tag", "--", "--db"], {"run"}) == ["tag", "--", "--db"]
+    db = tmp_path / "here.sqlite"
+    res = CliRunner().invoke(cli, ["init", "--db", str(db)])
+    assert res.exit_code == 0, res.output
+    assert db.is_file()
+    res = CliRunner().invoke(cli, ["log", "--db", str(db), "--json"])
+    assert res.exit_code == 0, res.output

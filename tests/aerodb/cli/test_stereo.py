@@ -100,7 +100,7 @@ def test_triangulate_csv(synth_dir, tmp_path):
     assert res.exit_code == 0, res.output
     with out.open() as fh:
         rows = list(csv.DictReader(fh))
-    got = np.array([[float(r["X"]), float(r["Y"]), float(r["Z"])] for r in rows])
+    got = np.array([[float(r["x_m"]), float(r["y_m"]), float(r["z_m"])] for r in rows])
     np.testing.assert_allclose(got, X, atol=1e-8)
     assert json.loads(res.output)["points"] == 6
     # a bad file: exit 1 with the file and the missing column named

@@ -196,7 +196,8 @@ def integrate(path, fmt, time_, patches, p_ref, ref_point, mach, p_inf, t_inf, q
               help="Roll of the inclination plane about the axis [deg].")
 @click.option("--nose", default="0,0,0", show_default=True, help="Nose tip X,Y,Z [m].")
 @_axes_options
-@click.option("--d", "d_m", type=float, help="Calibre [m], for x/d.")
+@click.option("--ref-length", "--d", "d_m", type=float,
+              help="Reference length, calibre d [m], for x/d (--d: the former name).")
 @click.option("--mach", type=float, help="Free stream, for p/p∞ and Cp (with --p-inf, --t-inf).")
 @click.option("--p-inf", type=float, help="Free-stream static pressure [Pa].")
 @click.option("--t-inf", type=float, help="Free-stream static temperature [K].")
@@ -204,7 +205,7 @@ def integrate(path, fmt, time_, patches, p_ref, ref_point, mach, p_inf, t_inf, q
               help="Write the profiles to this CSV (default: print it, unless --coefficients).")
 @click.option("--coefficients", is_flag=True,
               help="Also estimate CX, CN, Cm from the profiles (the profile method) and, for a "
-                   "surface, compare with its integration per patch. Needs --d and the flow.")
+                   "surface, compare with its integration per patch. Needs --ref-length and the flow.")
 @click.option("--ref-point", default="0,0,0", show_default=True,
               help="Moment reference point X,Y,Z [m] for --coefficients.")
 @click.option("--p-ref", type=float, help="Reference pressure [Pa] (default p∞).")
@@ -221,7 +222,7 @@ def profiles(paths, fmt, patches, roll_deg, nose, nose_axis, up_axis, d_m, mach,
     line samples (OpenFOAM sets, Fluent XY plots) are read and located on the
     body (upper/lower along the wall, or across a disc).  The CSV has one row
     per sample: label, side, coordinate, x_m, p_pa, the point, its radius and,
-    given --d and the free stream, x_over_d, p_over_pinf and cp.
+    given --ref-length and the free stream, x_over_d, p_over_pinf and cp.
 
     With --coefficients the profile method estimates CX, CN and Cm from the
     profiles (assumptions printed with the result: cos φ pressure law, wall of
@@ -231,9 +232,9 @@ def profiles(paths, fmt, patches, roll_deg, nose, nose_axis, up_axis, d_m, mach,
 
     \b
     Example:
-      cfd-postproc profiles walls.vtk --d 0.04 --mach 2 --p-inf 51122 --t-inf 166.7 \\
+      cfd-postproc profiles walls.vtk --ref-length 0.04 --mach 2 --p-inf 51122 --t-inf 166.7 \\
           --out profiles.csv
-      cfd-postproc profiles walls.vtk --d 0.04 --mach 2 --p-inf 51122 --t-inf 166.7 \\
+      cfd-postproc profiles walls.vtk --ref-length 0.04 --mach 2 --p-inf 51122 --t-inf 166.7 \\
           --coefficients --ref-point 0.135,0,0 --fin-patches fins
     """
     import pandas as pd
@@ -253,7 +254,7 @@ def profiles(paths, fmt, patches, roll_deg, nose, nose_axis, up_axis, d_m, mach,
         fs = FreeStream.from_static(mach, p_inf, t_inf)
     patch_list = [p.strip() for p in patches.split(",")] if patches else None
     if coefficients and (d_m is None or fs is None):
-        raise click.UsageError("--coefficients needs --d and --mach/--p-inf/--t-inf")
+        raise click.UsageError("--coefficients needs --ref-length and --mach/--p-inf/--t-inf")
     found = []
     surfaces = []
     for path in paths:

@@ -116,9 +116,11 @@ def _text_table(results: list, pooled: dict, joint: Any) -> str:
 @click.option("--mach", type=float, help="Free-stream Mach number.")
 @click.option("--p-inf", "p_inf", type=float, help="Free-stream static pressure [Pa].")
 @click.option("--t-inf", "t_inf", type=float, help="Free-stream static temperature [K].")
-@click.option("--d", "d", type=float, help="Reference length, calibre d [m].")
+@click.option("--ref-length", "--d", "d", type=float,
+              help="Reference length, calibre d [m] (--d: the former name).")
 @click.option("--iy", "iy", type=float, help="Transverse inertia about the pivot Iy [kg m²].")
-@click.option("--area", type=float, help="Reference area S [m²] (default πd²/4).")
+@click.option("--ref-area", "--area", "area", type=float,
+              help="Reference area S [m²] (default πd²/4; --area: the former name).")
 @click.option(
     "--t-start",
     "t_start",
@@ -195,7 +197,7 @@ def identify_command(
     \b
     Example:
       aerodb identify test2.parquet test3.parquet --mach 2 --p-inf 51122 \\
-          --t-inf 166.7 --d 0.040 --iy 9.3e-4 --plot fit.png
+          --t-inf 166.7 --ref-length 0.040 --iy 9.3e-4 --plot fit.png
       aerodb identify attitude.csv --case cases/drev_isl_m2/case.toml --json
     """  # noqa: D301 (click's \b keeps the example's lines)
     from aerodb.cli import run_safely

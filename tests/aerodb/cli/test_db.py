@@ -88,25 +88,57 @@ def test_full_cycle(run, tmp_path):
     assert (d["added"], d["removed"], d["changed"]) == (0, 0, 0)
 
 
+DRIFT = """
+[table]
+title = "frozen baseline of the prediction"
+[defaults]
+model = "Basic Finner"
+mach = 2.375
+source_kind = "cfd"
+ref_area_m2 = 0.0007068583470577034
+grade = "computed"
+[[value]]
+coefficient = "CX0"
+value = 0.50
+unit = "1"
+[regress]
+kind = "drift"
+match = ["coefficient", "model", "mach"]
+[regress.select]
+source_kind = "cfd"
+[regress.tolerance]
+default = { abs = 0.01 }
+"""
+
+
 def test_regress_exit_codes(run, tmp_path):
+    """Exit 1 for a check that checks nothing and for a drift beyond its tolerance; a
+    validation's outcome is reported with exit 0, inside U or not (README)."""
     run("init")
     run("ingest", TABLE9, "-m", "reference")
     res = run("regress", TABLE9, code=1)  # nothing to compare: the reference is not its own check
-    assert "FAILED (nothing was compared): 0 pass, 0 fail, 32 missing, 0 skipped" in res.output
+    assert "nothing was compared" in res.output and "0 pass, 0 fail, 32 missing" in res.output
     pred = tmp_path / "cfd.csv"
     pred.write_text(
         "model,mach,source_kind,program,coefficient,value,unit,ref_area_m2,grade\n"
-        "Basic Finner,2.375,cfd,rhoCentralFoam,CX0,0.50,1,0.0007068583470577034,computed\n"
+        "Basic Finner,2.375,cfd,rhoCentralFoam,CX0,0.484,1,0.0007068583470577034,computed\n"
     )
     run("ingest", str(pred), "-m", "prediction")
-    out = run("regress", TABLE9).output
-    assert "PASSED: 1 pass, 0 fail, 31 missing, 0 skipped" in out
+    out = run("regress", TABLE9).output  # Δ = 0 against the printed 0.484
+    assert "1 pass, 0 fail, 31 missing" in out
     doc = json.loads(run("regress", TABLE9, "--json").output)
-    assert doc["passed"] and [c["status"] for c in doc["comparisons"]].count("pass") == 1
-    pred.write_text(pred.read_text().replace(",0.50,", ",0.70,"))
+    assert [c["status"] for c in doc["comparisons"]].count("pass") == 1
+    pred.write_text(pred.read_text().replace(",0.484,", ",0.70,"))
     run("ingest", str(pred), "-m", "worse prediction")
-    assert "FAIL" in run("regress", TABLE9, code=1).output
+    out = run("regress", TABLE9).output  # outside U: reported, not a failure of the command
+    assert "0 pass, 1 fail" in out and "VALIDATION REPORTED" in out
     run("regress", TABLE9, "--as-of", "HEAD~1")
+    drift = tmp_path / "baseline.toml"
+    drift.write_text(DRIFT)
+    assert "FAIL" in run("regress", str(drift), code=1).output  # 0.70 drifted from 0.50
+    run("regress", str(drift), "--as-of", "HEAD~1", code=1)  # 0.484: 0.016 > 0.01 too
+    drift.write_text(DRIFT.replace("abs = 0.01", "abs = 0.02"))
+    run("regress", str(drift), "--as-of", "HEAD~1")  # 0.016 <= 0.02: passes, exit 0
 
 
 def test_errors_are_messages_with_exit_1(run, tmp_path, db_url):

@@ -1,8 +1,10 @@
-"""Regression against reference tables: the paper's Table 2 and the Basic Finner Table IX.
+"""Checks against reference tables: the paper's Table 2 and the Basic Finner Table IX.
 
-The Table 2 inputs are what the identification would store: the printed B = 2πf and
-the notes' A through the package's Eq 13/14 code; the expected numbers are printed
-(table2.toml) or computed by the reference notes, never by the test.
+Both tables are *validations* (independent measurements): no tolerance, the
+deviation is compared with U = 2·sqrt(u_ours² + u_ref²).  The expected numbers
+are the printed values and their transfer by the closed form
+Cm_B = Cm_A − CN·(x_B − x_A)/d, worked here from the printed numbers, never
+taken from the code under test.
 """
 
 from __future__ import annotations
@@ -17,96 +19,83 @@ from aerodb.db.io import read_records
 from aerodb.db.io.toml_tables import read_toml
 from aerodb.db.regress import regress
 from aerodb.errors import ConfigError, RegressionFailure
-from aerodb.identify.coefficients import ModelReference, cm_alpha_from_b, cm_q_from_a
-from cfd_postproc.flow import FreeStream
 
 REPO = Path(__file__).resolve().parents[3]
 TABLE2 = REPO / "cases/drev_isl_m2/reference/table2.toml"
 TABLE9 = REPO / "cases/basic_finner/reference/table9.toml"
 
-D, IY = 0.040, 9.3e-4  # the paper's calibre [m] and Iy [kg m²]
-REF = ModelReference(D, IY)
-# Table 2's printed frequencies [Hz], and the A [1/s] its printed Cmq stand for on the CFD
-# free stream according to reference-aero-data.md §1.3 (computed there by its own script)
-PRINTED_F = {"#1": 29.60, "#2": 29.86, "#3": 29.53}
-NOTES_A = {"#2": -11.09, "#3": -11.15}
+D = 0.040  # the paper's calibre [m]
+PRINTED_CMA = {"#1": -4.52, "#2": -4.55, "#3": -4.45}  # Table 2, about 0.104 m from the base
+CN_ALPHA_CAVITY = 6.95  # Table 1 CFD, the cavity model [1/rad]: what table2.toml transfers with
 
 
-def _miro(record, test: str, coefficient: str, value: float):
-    """A value as the identification would store it for MiRo test ``test``."""
+def _cfd_cm_alpha(record, value: float, sigma: float, variant: str = "cavity"):
+    """Our CFD Cmα about the case's CG (0.105 m from the base), as the sweep stores it."""
     return record(
-        coefficient,
+        "Cmα",
         value,
-        configuration=Configuration("DREV-ISL", "cavity", 0.105, "base"),
-        # table2.toml selects source kind "synthetic" (the bundled MiRo tests are rendered,
-        # not measured), and these values are computed from printed numbers, not measured
-        source=Source("synthetic", program="aerodb.identify", test_number=test),
+        configuration=Configuration("DREV-ISL", variant, 0.105, "base"),
+        condition=Condition(2.0),
+        source=Source("cfd", program="rhoCentralFoam", program_version="v1912"),
         moment_ref="cg",
         moment_ref_x_m=0.105,
+        method="surface_integration",
+        uncertainty=sigma,
+        uncertainty_kind="sigma",
     )
 
 
-def _table2_inputs(record, fs: FreeStream) -> list:
-    """What the identification stores: the printed B and A through its Eq 13/14 code."""
-    cm_alpha = [
-        _miro(record, k, "Cmα", cm_alpha_from_b(2 * math.pi * f, fs, REF))
-        for k, f in PRINTED_F.items()
-    ]
-    cm_q = [_miro(record, k, "Cmq+Cmα̇", cm_q_from_a(a, fs, REF)) for k, a in NOTES_A.items()]
-    return cm_alpha + cm_q
-
-
-def test_regress_passes_the_printed_b_and_a_through_eq13_14_on_the_cfd_basis(db, record):
-    """The regression of the printed Table 2 against the values our Eq 13/14 code gives.
-
-    The expected values are the paper's (table2.toml, as printed) and the notes' own
-    computation (reference-aero-data.md §1.3: -4.471, -4.550, -4.450 to the third
-    decimal), not this package's.
-    """
-    fs = FreeStream.from_static(mach=2.0, p_pa=51122.0, t_k=166.7)
+def test_table2_validates_cfd_cm_alpha_against_the_rig_moved_to_the_case_cg(db, record):
+    """The rig's Cmα, printed about 0.104 m, is moved to the case's 0.105 m before the
+    comparison: Cm(0.105) = Cm(0.104) − CNα·(0.105 − 0.104)/d, x forward from the base."""
     ingest_records(db, read_records(TABLE2), message="paper Table 2")  # never compared with itself
-    ingest_records(db, _table2_inputs(record, fs), message="MiRo identification")
+    ours, sigma = -4.70, 0.02
+    ingest_records(db, [_cfd_cm_alpha(record, ours, sigma)], message="CFD")
     rep = regress(db, TABLE2)
-    t = rep.table.set_index(["coefficient", "test_number"])
-    assert rep.passed and rep.n_compared == 5
-    assert set(t["status"]) == {"pass", "skipped"}  # the free-flight rows are skipped
-    assert t.loc[("Cmα", "#2"), "value"] == pytest.approx(-4.550, abs=5e-4)
-    assert t.loc[("Cmα", "#3"), "value"] == pytest.approx(-4.450, abs=5e-4)
-    # known discrepancy of the paper: test #1 does not close (-4.471 from 29.60 Hz against
-    # the printed -4.52).  table2.toml gives #1 its own tolerance 0.06 and says why; the
-    # delta is pinned here so the discrepancy stays visible
-    assert t.loc[("Cmα", "#1"), "delta"] == pytest.approx(-4.471 + 4.52, abs=1e-3)
-    assert t.loc[("Cmα", "#1"), "tolerance"] == 0.06
-    # A printed to 0.01 1/s: ±0.005 × 37.1/11.09 = ±0.017 on Cmq
-    assert t.loc[("Cmq+Cmα̇", "#2"), "value"] == pytest.approx(-37.1, abs=0.02)
-    assert t.loc[("Cmq+Cmα̇", "#3"), "value"] == pytest.approx(-37.3, abs=0.02)
-    rep.raise_if_failed()
+    t = rep.table[rep.table["coefficient"] == "Cmα"].set_index("test_number")
+    u_ref = 0.005  # printed to 0.01, no uncertainty stated: half the last digit
+    big_u = 2 * math.sqrt(sigma**2 + u_ref**2)
+    for test, printed in PRINTED_CMA.items():
+        moved = printed - CN_ALPHA_CAVITY * (0.105 - 0.104) / D
+        row = t.loc[test]
+        assert row["check"] == "validation"
+        assert row["reference"] == pytest.approx(moved, abs=1e-9)
+        assert row["delta"] == pytest.approx(ours - moved, abs=1e-9)
+        assert row["tolerance"] == pytest.approx(big_u, rel=1e-9)
+        assert row["status"] == ("pass" if abs(ours - moved) <= big_u else "FAIL")
+    assert list(t.loc[["#1", "#2", "#3"], "status"]) == ["pass", "pass", "FAIL"]
+    assert "known discrepancy" in t.loc["#1", "note"]  # test #1 keeps no tolerance of its own
+    # the damping rows cannot be moved (they would need CNq+CNα̇): refused, never passed
+    cmq = rep.table[rep.table["coefficient"] == "Cmq+Cmα̇"]
+    assert set(cmq["status"]) == {"refused"}
 
 
-def test_table2_fails_on_the_stated_tunnel_stagnation_basis(db, record):
-    # p0 = 4.1 bar, T0 = 298 K gives Cmα 2.4 % smaller in magnitude: regress must catch it
-    fs = FreeStream.from_stagnation(mach=2.0, p0_pa=4.1e5, t0_k=298.0)
-    ingest_records(db, _table2_inputs(record, fs), message="MiRo, wrong basis")
+def test_table2_does_not_validate_synthetic_miro_values(db, record):
+    """The bundled MiRo tests are rendered from Table 2's own frequencies: comparing them
+    with Table 2 would be circular, so the table's select leaves them out."""
+    rendered = record(
+        "Cmα",
+        -4.55,
+        configuration=Configuration("DREV-ISL", "cavity", 0.105, "base"),
+        source=Source("synthetic", program="aerodb.identify", test_number="#2"),
+        moment_ref="cg",
+        moment_ref_x_m=0.105,
+        method="planar_fit",
+    )
+    ingest_records(db, [rendered], message="synthetic MiRo test")
     rep = regress(db, TABLE2)
-    t = rep.table.set_index(["coefficient", "test_number"])
-    assert t.loc[("Cmα", "#2"), "status"] == "FAIL" and t.loc[("Cmα", "#3"), "status"] == "FAIL"
-    # the notes' §1.3 values on this basis: -4.362, -4.439, -4.341 (to ±5e-4)
-    assert t.loc[("Cmα", "#2"), "delta"] == pytest.approx(-4.439 + 4.55, abs=1e-3)
-    assert t.loc[("Cmα", "#3"), "delta"] == pytest.approx(-4.341 + 4.45, abs=1e-3)
-    assert t.loc[("Cmα", "#1"), "delta"] == pytest.approx(-4.362 + 4.52, abs=1e-3)
-    assert not rep.passed and rep.n_failed == 3  # #1 fails too (Δ 0.16 > 0.06)
-    with pytest.raises(
-        RegressionFailure, match=r"3 of 7 comparisons .* failed.*Cmα DREV-ISL/cavity M 2 test #2"
-    ):
+    assert rep.n_compared == 0
+    with pytest.raises(RegressionFailure):
         rep.raise_if_failed()
 
 
 def test_missing_values_fail_unless_the_table_says_skip(db, record):
-    fs = FreeStream.from_static(mach=2.0, p_pa=51122.0, t_k=166.7)
-    ingest_records(db, _table2_inputs(record, fs)[1:2], message="only test #2 Cmα")
+    # only the cavity model's CFD: the free-flight row (the shape without cavity) has no value
+    ingest_records(db, [_cfd_cm_alpha(record, -4.70, 0.02)], message="cavity only")
     rep = regress(db, TABLE2)
-    assert list(rep.table["status"]).count("missing") == 4 and not rep.passed
-    with pytest.raises(RegressionFailure, match="test #1: no database value"):
+    missing = rep.table[rep.table["status"] == "missing"]
+    assert list(missing["variant"]) == ["reference"] and not rep.passed
+    with pytest.raises(RegressionFailure, match="no database value"):
         rep.raise_if_failed()
 
 
@@ -124,33 +113,44 @@ def _finner(record, coefficient: str, value: float, **kw):
 
 
 def test_basic_finner_prediction_against_table9(db, record):
+    """Table IX at M 2.375: the deviation against U = 2·sqrt(u² + u_range²), u_range the
+    printed probable error as σ (PE/0.6745) or, where none is printed, half the last digit."""
     cg = {"moment_ref": "cg", "moment_ref_x_m": 0.165, "moment_ref_datum": "nose"}
+    s = {"uncertainty_kind": "sigma"}
     preds = [
-        _finner(record, "CX0", 0.484 * 1.15),  # +15 % of 20 %: pass
-        _finner(record, "CNα", 10.52 * 0.85 * math.pi / 180, unit="1/deg"),  # -15 %, per degree
-        _finner(record, "Cmα", -18.904 + 3.0, **cg),  # X_cp band 0.3·10.52 = 3.156: pass
-        _finner(record, "Cmq+Cmα̇", -306.5 * 1.35, **cg),  # +35 % of 30 %: FAIL
-        _finner(
-            record, "Cmα", -18.904, moment_ref="cg", moment_ref_x_m=0.183, moment_ref_datum="nose"
-        ),
+        _finner(record, "CX0", 0.484 + 0.003, uncertainty=0.002, **s),  # inside
+        _finner(record, "CNα", 10.52 * math.pi / 180 * 1.15, unit="1/deg",
+                uncertainty=0.05 * math.pi / 180, **s),  # 15 % high, per degree: outside
+        _finner(record, "Cmα", -18.904 + 0.05, uncertainty=0.03, **cg, **s),  # inside
+        _finner(record, "Cmq+Cmα̇", -306.5 * 1.05, uncertainty=5.0, **cg, **s),
+        _finner(record, "Cmα", -18.904, moment_ref="cg", moment_ref_x_m=0.183,
+                moment_ref_datum="nose", uncertainty=0.03, **s),  # another point: not matched
     ]
     c1 = ingest_records(db, preds, message="CFD at M 2.375").commit
     rep = regress(db, TABLE9)
     compared = rep.table[rep.table.status.isin(["pass", "FAIL"])].set_index("coefficient")
-    assert list(compared.index) == [
-        "CX0",
-        "CNα",
-        "Cmα",
-        "Cmq+Cmα̇",
-    ]  # the 0.183 m moment is not matched
-    assert list(compared["status"]) == ["pass", "pass", "pass", "FAIL"]
-    assert compared.loc["CNα", "value"] == pytest.approx(10.52 * 0.85)  # compared per radian
-    assert compared.loc["Cmq+Cmα̇", "tolerance"] == pytest.approx(0.30 * 306.5)
-    assert (rep.table.status == "missing").sum() == 28 and rep.n_failed == 1  # other groups skipped
-    # as of an older commit: the fixed damping was not there yet
-    ingest_records(db, [_finner(record, "Cmq+Cmα̇", -306.5 * 1.1, **cg)], message="finer mesh")
-    assert regress(db, TABLE9).passed
-    assert not regress(db, TABLE9, as_of=c1.id).passed
+    assert list(compared.index) == ["CX0", "CNα", "Cmα", "Cmq+Cmα̇"]
+    expect = {  # (ours, u_ours, reference, u_ref) worked from the printed table
+        "CX0": (0.487, 0.002, 0.484, 0.0005),
+        "CNα": (10.52 * 1.15, 0.05, 10.52, 0.005),
+        "Cmα": (-18.854, 0.03, -18.904, 0.0005),
+        "Cmq+Cmα̇": (-306.5 * 1.05, 5.0, -306.5, 0.04 * 306.5 / 0.6745),
+    }
+    for coef, (ours, u, ref, u_ref) in expect.items():
+        row = compared.loc[coef]
+        big_u = 2 * math.sqrt(u**2 + u_ref**2)
+        assert row["value"] == pytest.approx(ours)  # compared per radian
+        assert row["tolerance"] == pytest.approx(big_u, rel=1e-6)
+        assert row["status"] == ("pass" if abs(ours - ref) <= big_u else "FAIL"), coef
+    assert list(compared["status"]) == ["pass", "FAIL", "pass", "pass"]
+    # as of an older commit: a better CNα is not there yet
+    ingest_records(db, [_finner(record, "CNα", 10.52 * math.pi / 180, unit="1/deg",
+                                uncertainty=0.05 * math.pi / 180, **s)], message="finer mesh")
+    def cn_alpha_status(**kw):
+        t = regress(db, TABLE9, **kw).table
+        return t[(t["coefficient"] == "CNα") & (t["mach"] == 2.375)]["status"].tolist()
+
+    assert cn_alpha_status() == ["pass"] and cn_alpha_status(as_of=c1.id) == ["FAIL"]
 
 
 def test_nothing_compared_is_a_failure(db, record):

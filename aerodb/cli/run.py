@@ -35,7 +35,9 @@ def run_cmd(ctx: click.Context, case_dir: Path, db_url: str | None, out_dir: Pat
     database commit (none when nothing changed), checks them against the case's
     reference tables and writes the report (HTML, PNG/SVG, Markdown).  Steps
     whose inputs are unchanged are taken from the cache.  Exit code 1 when a
-    regression fails or an input is broken (the database is then untouched).
+    consistency, closure or drift check fails or an input is broken (the
+    database is then untouched); validations against independent data are
+    reported, never a failure.
 
     \b
     Example:
@@ -58,9 +60,12 @@ def run_cmd(ctx: click.Context, case_dir: Path, db_url: str | None, out_dir: Pat
         click.echo(f"commit {head.id if head else '-'}"
                    + (" (new)" if result.ingest.created else " (no change: no new commit)"))
         for r in result.regressions:
-            click.echo(f"regression {Path(r.reference).name}: "
-                       f"{'PASS' if r.passed else 'FAIL'} ({r.n_compared} compared, "
-                       f"{r.n_failed} failed)")
+            if r.gates:  # consistency, closure, drift: a failure fails the run
+                verdict = "PASS" if r.passed else "FAIL"
+            else:  # validation: reported, never a failure of the run
+                verdict = "all inside U" if r.passed else "reported: not all inside U"
+            click.echo(f"{r.kind} {Path(r.reference).name}: {verdict} ({r.n_compared} "
+                       f"compared, {r.n_failed} {'outside' if not r.gates else 'failed'})")
         click.echo(f"report {result.report['html']}")
         for step, sec in result.timings.items():
             click.echo(f"  {step:<22} {sec:7.2f} s")

@@ -114,6 +114,13 @@ def cli() -> None:
 @click.option("--time", "time_", default="latest", show_default=True,
               help="Solution time of an OpenFOAM case: latest or a number.")
 @click.option("--patches", default=None, help="Comma-separated patches (zones) to integrate.")
+@click.option("--case", "case_path", type=click.Path(exists=True, path_type=Path), default=None,
+              help="Integrate the model's patches of this case (case.toml or its folder), "
+                   "of the configuration --variant.")
+@click.option("--variant", default=None, help="The configuration of --case (e.g. cavity).")
+@click.option("--all-patches", is_flag=True,
+              help="Integrate every patch of a surfaces folder (sting and other non-model "
+                   "parts included).")
 @click.option("--p-ref", type=float, default=0.0, show_default=True,
               help="Reference pressure subtracted [Pa, absolute]; matters on open surfaces.")
 @click.option("--ref-point", default="0,0,0", show_default=True,
@@ -130,8 +137,9 @@ def cli() -> None:
 @click.option("--fix-orientation", is_flag=True, help="Reverse faces found flipped.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
 @_handle_errors
-def integrate(path, fmt, time_, patches, p_ref, ref_point, mach, p_inf, t_inf, q_inf, rho_inf,
-              ref_area, ref_length, alpha_deg, nose_axis, up_axis, fix_orientation, as_json):
+def integrate(path, fmt, time_, patches, case_path, variant, all_patches, p_ref, ref_point, mach,
+              p_inf, t_inf, q_inf, rho_inf, ref_area, ref_length, alpha_deg, nose_axis, up_axis,
+              fix_orientation, as_json):
     """Integrate pressure forces and moments, per patch and in total.
 
     Prints force [N] and moment [N m] in the file's axes about --ref-point,
@@ -151,9 +159,17 @@ def integrate(path, fmt, time_, patches, p_ref, ref_point, mach, p_inf, t_inf, q
 
     ref = _vector(ref_point, "--ref-point")
     q = _q_inf(mach, p_inf, t_inf, q_inf)
-    patch_list = [p.strip() for p in patches.split(",")] if patches else None
+    patch_list = _integration_patches(patches, case_path, variant, all_patches)
     surface = io.read_surface(path, format=fmt, time=_time(time_), patches=patch_list,
                               rho_inf=rho_inf)
+    several = len(surface.patch_names) > 1
+    if patch_list is None and not all_patches and Path(path).is_dir() and several:
+        # a folder of surfaces holds whatever the solver sampled (a sting, the tunnel's
+        # walls): which patches are the model is the user's choice, not a silent default
+        raise click.UsageError(
+            f"{path} holds the patches {', '.join(surface.patch_names)}: say which are the "
+            "model's with --patches, or --case CASE --variant V (its [[cfd]] patches), or "
+            "integrate them all with --all-patches")
     res = integrate_pressure(surface, p_ref=p_ref, ref_point=ref, fix=fix_orientation)
     out = res.to_dict()
     out["source"] = {"path": str(path), "format": surface.source.format,
@@ -187,6 +203,34 @@ def integrate(path, fmt, time_, patches, p_ref, ref_point, mach, p_inf, t_inf, q
                    f"(α = {alpha_deg:g}°, q = {q:.6g} Pa)")
 
 
+def _integration_patches(patches: str | None, case_path: Path | None, variant: str | None,
+                         all_patches: bool) -> list[str] | None:
+    """The patches to integrate: --patches, the case's, or None (all); usage errors named."""
+    given = [n for n, v in (("--patches", patches), ("--case", case_path),
+                            ("--all-patches", all_patches or None)) if v is not None]
+    if len(given) > 1:
+        raise click.UsageError(f"give one of --patches, --case, --all-patches, not "
+                               f"{' and '.join(given)}")
+    if variant is not None and case_path is None:
+        raise click.UsageError("--variant goes with --case")
+    if patches:
+        return [p.strip() for p in patches.split(",")]
+    if case_path is None:
+        return None
+    from .case import load_case
+
+    case = load_case(case_path / "case.toml" if case_path.is_dir() else case_path,
+                     check_paths=False)
+    variants = [c.variant for c in case.configurations]
+    if variant is None:
+        if len(variants) != 1:
+            raise click.UsageError(f"--case has the configurations {', '.join(variants)}: "
+                                   "choose one with --variant")
+        variant = variants[0]
+    conf = case.configuration(variant)
+    return list(conf.patches) if conf.patches else None
+
+
 @cli.command()
 @click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
 @click.option("--format", "fmt", default="auto", show_default=True,
@@ -205,7 +249,8 @@ def integrate(path, fmt, time_, patches, p_ref, ref_point, mach, p_inf, t_inf, q
               help="Write the profiles to this CSV (default: print it, unless --coefficients).")
 @click.option("--coefficients", is_flag=True,
               help="Also estimate CX, CN, Cm from the profiles (the profile method) and, for a "
-                   "surface, compare with its integration per patch. Needs --ref-length and the flow.")
+                   "surface, compare with its integration per patch. Needs --ref-length and the "
+                   "flow.")
 @click.option("--ref-point", default="0,0,0", show_default=True,
               help="Moment reference point X,Y,Z [m] for --coefficients.")
 @click.option("--p-ref", type=float, help="Reference pressure [Pa] (default p∞).")

@@ -71,6 +71,7 @@ __all__ = [
 ]
 
 log = logging.getLogger("cfd_postproc.io.vtk")
+log.addHandler(logging.NullHandler())  # shown only where the application configures logging
 
 _PRESSURE_ARRAY = re.compile(
     r"^(p|p_rgh|pressure|static[-_ ]?pressure|absolute[-_ ]?pressure|sv_p|pmean)$", re.I
@@ -97,9 +98,9 @@ def _silence_vtk_stderr() -> None:
 
 
 @contextlib.contextmanager
-def _stderr_to_log(path: str | os.PathLike[str]) -> Iterator[None]:
+def _stderr_to_log(path: str | os.PathLike[str], lines: list[str]) -> Iterator[None]:
     """Capture what C libraries below VTK (CGNS/ADF, HDF5) print on file descriptor 2
-    during the block and log it; process-wide while it lasts.
+    during the block, log it and append it to ``lines``; process-wide while it lasts.
     """
     try:
         sys.stderr.flush()
@@ -122,10 +123,13 @@ def _stderr_to_log(path: str | os.PathLike[str]) -> Iterator[None]:
             for line in tmp.read().decode("utf-8", "replace").splitlines():
                 if line.strip():
                     log.warning("%s: %s", path, line.strip())
+                    lines.append(line.strip())
 
 
 @contextlib.contextmanager
-def vtk_reading(path: str | os.PathLike[str], what: str) -> Iterator[None]:
+def vtk_reading(
+    path: str | os.PathLike[str], what: str, *, fail_on: re.Pattern[str] | None = None
+) -> Iterator[None]:
     """Run a VTK read: its warnings and errors go to the ``cfd_postproc.io.vtk`` logger,
     an error (or any exception of the read) becomes a :class:`FormatError`.
 
@@ -138,13 +142,18 @@ def vtk_reading(path: str | os.PathLike[str], what: str) -> Iterator[None]:
         The file being read (for messages).
     what : str
         The reader, for the message (``"VTK's legacy reader"`` ...).
+    fail_on : compiled regex, optional
+        A line of the libraries' stderr output that matches it is an error
+        (the CGNS library reports a damaged node on stderr, and VTK then returns
+        zeros without an error of its own).
     """
     import pyvista as pv
 
     _silence_vtk_stderr()
     catcher = pv.VtkErrorCatcher(raise_errors=False, send_to_logging=False)
     failure: BaseException | None = None
-    with warnings.catch_warnings(record=True) as caught, _stderr_to_log(path):
+    printed: list[str] = []
+    with warnings.catch_warnings(record=True) as caught, _stderr_to_log(path, printed):
         warnings.simplefilter("always")
         with catcher:
             try:
@@ -163,10 +172,31 @@ def vtk_reading(path: str | os.PathLike[str], what: str) -> Iterator[None]:
         first = (catcher.error_events[0].alert if catcher.error_events else str(failure))
         raise FormatError(path, f"{what} failed: {first.strip()[:300]}",
                           check="VTK reader") from failure
+    bad = [ln for ln in printed if fail_on is not None and fail_on.search(ln)]
+    if bad:
+        raise FormatError(path, f"{what} reported a damaged file: {bad[0][:300]}",
+                          check="VTK reader")
+
+
+def _trial_limits(memory: int) -> None:  # pragma: no cover - runs in the child
+    """Limits of a trial-read process: address space, and death with its parent."""
+    import resource
+
+    try:
+        resource.setrlimit(resource.RLIMIT_AS, (memory, memory))
+    except (ValueError, OSError):
+        pass
+    try:
+        import ctypes
+        import signal
+
+        ctypes.CDLL(None).prctl(1, int(signal.SIGKILL))  # PR_SET_PDEATHSIG
+    except (OSError, AttributeError):
+        pass
 
 
 def trial_read(path: str | os.PathLike[str], what: str, code: str,
-               timeout: float = 300.0) -> None:
+               timeout: float = 120.0) -> None:
     """Run a VTK read once in a fresh Python process first: a reader that crashes
     (segfault, abort) or hangs on a damaged file then costs that process, not the
     caller, and the caller gets a :class:`FormatError` naming the signal.
@@ -174,16 +204,23 @@ def trial_read(path: str | os.PathLike[str], what: str, code: str,
     ``code`` is Python that reads the file named by the variable ``path`` with
     VTK.  For readers whose file format cannot be checked here (CGNS: ADF and
     HDF5 internals).  A fresh process, not a fork: a fork of a process whose
-    VTK thread pool holds a lock deadlocks.
+    VTK thread pool holds a lock deadlocks.  The process's address space is
+    limited (a damaged size makes the CGNS library allocate gigabytes) and it
+    dies with its parent.
     """
+    import functools
     import signal
     import subprocess
 
+    # a damaged count makes the CGNS library allocate without end: the trial gets
+    # 2 GiB + 16 x the file's size of address space (a sound read needs a fraction)
+    memory = (2 << 30) + 16 * Path(path).stat().st_size
     try:
         proc = subprocess.run(
             [sys.executable, "-c", f"path = {os.fspath(path)!r}\n{code}"],
             stdin=subprocess.DEVNULL, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
             timeout=timeout, check=False,
+            preexec_fn=functools.partial(_trial_limits, memory) if os.name == "posix" else None,
         )
     except subprocess.TimeoutExpired as exc:
         raise FormatError(path, f"{what} did not finish within {timeout:g} s on this file "

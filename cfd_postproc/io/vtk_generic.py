@@ -25,6 +25,7 @@ Rules (decided here, once)
 from __future__ import annotations
 
 import os
+import re
 from collections.abc import Sequence
 from typing import Any
 
@@ -76,9 +77,16 @@ def flatten_blocks(data: Any, prefix: str = "") -> list[tuple[str, Any]]:
         return [(prefix or "surface", data)] if data.n_cells > 0 else []
     out: list[tuple[str, Any]] = []
     for i in range(data.n_blocks):
-        name = data.get_block_name(i) or f"block{i}"
+        name = _text(data.get_block_name(i)) or f"block{i}"
         out += flatten_blocks(data[i], name)
     return out
+
+
+def _text(name: Any) -> str:
+    """A VTK name as text (VTK hands over names it cannot decode as bytes)."""
+    if isinstance(name, bytes):
+        return name.decode("utf-8", "replace")
+    return "" if name is None else str(name)
 
 
 def _polys(mesh: Any) -> tuple[NDArray, NDArray, NDArray, NDArray, Any]:
@@ -128,7 +136,7 @@ def _pick_array(
             if all(n in (b.cell_data if loc == "cell" else b.point_data) for _, b in blocks):
                 return n, loc
     avail = sorted(
-        {k for _, b in blocks for k in (*b.cell_data.keys(), *b.point_data.keys())}
+        {_text(k) for _, b in blocks for k in (*b.cell_data.keys(), *b.point_data.keys())}
         - {"vtkOriginalCellIds", "vtkOriginalPointIds"}
     )
     what = repr(pressure_field) if pressure_field else "a pressure field (" + ", ".join(names) + ")"
@@ -241,7 +249,8 @@ def surface_from_blocks(
 
 def _check_patch(pts, off, conn, vals, field, name, where, path) -> None:
     """What VTK returned for one patch: finite coordinates inside the bound, polygons
-    of >= 3 points inside the point range, finite pressure (its bound is checked in Pa).
+    of >= 3 points inside the point range, faces not all collapsed onto a line,
+    finite pressure (its bound is checked in Pa).
     """
     if not np.isfinite(pts).all():
         raise NonFiniteDataError(f"{where}: patch {name!r} has non-finite "
@@ -256,6 +265,17 @@ def _check_patch(pts, off, conn, vals, field, name, where, path) -> None:
     if conn.size and (conn.min() < 0 or conn.max() >= len(pts)):
         raise CountMismatchError(path, f"patch {name!r}: connectivity refers to point "
                                  f"{int(conn.max())} of {len(pts)}", check="connectivity range")
+    used = pts[np.unique(conn)] if conn.size else pts
+    if len(used) > 2:
+        # the faces' points span a plane at least: on one line (or one point) every
+        # face has zero area, which a reader gives when it returns zeros for a
+        # coordinate array it cannot read
+        spread = np.linalg.svd(used - used.mean(axis=0), compute_uv=False)
+        if spread[1] <= 1e-12 * max(spread[0], np.finfo(float).tiny):
+            raise FormatError(path, f"patch {name!r}: the {len(used)} points of its faces lie "
+                              "on one line or point, so every face has zero area (a reader "
+                              "returns zeros for a coordinate it cannot read)",
+                              check="degenerate patch", hint="the file is damaged: re-export it")
     if not np.isfinite(vals).all():
         raise NonFiniteDataError(f"{where}: patch {name!r}: {field!r} has NaN "
                                  "or inf; the solver diverged or the export is damaged")
@@ -377,7 +397,7 @@ def read_cgns(
     # the CGNS library aborts or crashes on some damaged ADF/HDF5 files, whose
     # internals are not checked here: another process reads the file first
     trial_read(p, "the CGNS reader", _CGNS_TRIAL)
-    with vtk_reading(p, "the CGNS reader"):
+    with vtk_reading(p, "the CGNS reader", fail_on=_CGNS_ERROR):
         data, bases, families = read()
     blocks = [(n, b) for n, b in _cgns_patches(data)]
     internal = False
@@ -402,6 +422,9 @@ def read_cgns(
         patches=patches,
     )
 
+
+_CGNS_ERROR = re.compile(r"\bADF \d+|cgio_|CGNS error|Error", re.IGNORECASE)
+"""What the CGNS library prints when it cannot read a node (VTK then returns zeros)."""
 
 _CGNS_TRIAL = """
 from vtkmodules.vtkIOCGNSReader import vtkCGNSReader

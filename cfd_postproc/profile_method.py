@@ -241,8 +241,16 @@ def _strip_loads(strip: Strip, x_ref: float, p_ref: float) -> tuple[float, float
     return float((wg * dx_).sum()), float((wg * dn).sum()), float((wg * dm).sum())
 
 
+DISC_RADIUS_RTOL = 1e-5
+"""Relative tolerance of radii taken from sampled geometry (single-precision VTK
+coordinates, profiles interpolated between samples): inner and outer radii that close
+agree are one radius, and the disc between them has no area."""
+
+
 def _disc_loads(disc: Disc, p_ref: float) -> tuple[float, float, float]:
     r_a, r_b = float(disc.r_inner_m), float(disc.r_outer_m)
+    if r_a >= 0.0 and abs(r_b - r_a) <= DISC_RADIUS_RTOL * max(r_a, r_b):
+        return 0.0, 0.0, 0.0  # equal radii within the sampling tolerance: a disc of no area
     if not (0.0 <= r_a < r_b):
         msg = f"disc {disc.label!r}: radii must satisfy 0 <= inner < outer, got {r_a}, {r_b}"
         raise ReferenceValueError(msg)
@@ -432,11 +440,17 @@ def estimate_from_profiles(
                     hi = max(s.upper.x[-1], s.lower.x[-1])
                     return max(lo - station, station - hi, 0.0)
 
-                near = min(outer, key=gap)
-                lo = min(near.upper.x[0], near.lower.x[0])
-                hi = max(near.upper.x[-1], near.lower.x[-1])
-                at = float(np.clip(station, lo, hi))
-                r_out = min(r_out, float(_radius_function(near)(np.array([at]))[0]))
+                def radius_at(s: Strip, station: float = station) -> float:
+                    lo = min(s.upper.x[0], s.lower.x[0])
+                    hi = max(s.upper.x[-1], s.lower.x[-1])
+                    at = float(np.clip(station, lo, hi))
+                    return float(_radius_function(s)(np.array([at]))[0])
+
+                # of the strips nearest the station, the outermost: the base annulus ends
+                # at the body's outer wall, not at a cavity wall that ends there too
+                g0 = min(gap(s) for s in outer)
+                close = [s for s in outer if gap(s) <= g0 + 1e-9 * max(1.0, abs(station))]
+                r_out = min(r_out, max(radius_at(s) for s in close))
         r_in = float(rho.min()) if rho.min() > 0.02 * r_out else 0.0
         discs.append(Disc(r_in, r_out, profile=p, label=f"{label} (disc)", x_m=None))
     if not strips and not discs:

@@ -276,3 +276,20 @@ def test_disc_is_capped_at_the_wall_radius():
     est = estimate_from_profiles([up, lo, base], q_pa=Q, reference=REF, axes=AXES, p_ref=P_INF)
     s = math.pi * D * D / 4
     assert est.parts["base (disc)"][0] == pytest.approx(math.pi * R**2 * 1e4 / (Q * s), rel=1e-9)
+
+
+def test_disc_radii_equal_to_sampling_tolerance_are_a_disc_of_no_area():
+    """Radii from sampled single-precision geometry that agree to 1e-5 are one radius (issue
+    19: 0.014000032 and 0.0139999979 gave a user error); a real inversion is still refused."""
+    from cfd_postproc.errors import ReferenceValueError
+
+    s = math.pi * D * D / 4
+    ring = Disc(0.014000032332794178, 0.013999997865494107, pressure_pa=P_INF - 1e4)
+    res = profile_coefficients([], [ring], q_pa=Q, reference=REF, axes=AXES, p_ref=P_INF)
+    assert res.cx == 0.0
+    thin = Disc(0.014, 0.0141, pressure_pa=P_INF - 1e4)  # 0.7 %: a real annulus
+    res = profile_coefficients([], [thin], q_pa=Q, reference=REF, axes=AXES, p_ref=P_INF)
+    assert res.cx == pytest.approx(math.pi * (0.0141**2 - 0.014**2) * 1e4 / (Q * s))
+    with pytest.raises(ReferenceValueError, match="inner < outer"):
+        profile_coefficients([], [Disc(0.015, 0.014, pressure_pa=P_INF)], q_pa=Q,
+                             reference=REF, axes=AXES, p_ref=P_INF)

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import os
 import re
 import shutil
 import subprocess
@@ -10,6 +9,7 @@ import subprocess
 import pytest
 
 from aerodb.workflow.run import run_study
+from tests.conftest import missing_service
 
 from .test_run import _case
 
@@ -33,10 +33,8 @@ window.addEventListener('load', () => {
 
 @pytest.mark.browser
 def test_report_renders_in_headless_chromium(tmp_path):
-    if CHROMIUM is None:
-        if os.environ.get("CI"):
-            pytest.fail("chromium is not installed (.ci/run installs Debian's chromium)")
-        pytest.skip("chromium not installed")
+    if CHROMIUM is None:  # the one CI rule for every service (tests/conftest.py)
+        missing_service("chromium is not installed", ".ci/run installs Debian's chromium")
     case = _case(tmp_path / "case")
     res = run_study(case, db_url=f"sqlite:///{tmp_path / 'db.sqlite'}", out_dir=tmp_path / "rep")
     html = res.report["html"].read_text()

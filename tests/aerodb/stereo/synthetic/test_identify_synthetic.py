@@ -1,9 +1,14 @@
-"""End to end: synthetic MiRo tests rendered, tracked and identified (issue 5's acceptance).
+"""CLOSURE test: synthetic MiRo tests rendered, tracked and identified (issue 5's acceptance).
 
-The recordings are rendered with the damped sine of Eq 12 and the A, B of the
-paper's tests #2 (dots) and #3 (Secchi markers); tracking and the planar
-identification must give back Cmα within 0.5 % and Cmq within 5 % of the
-values A and B stand for (Eqs 13–14 with the CFD free stream of the paper).
+What it checks and against what: the recordings are rendered from the damped
+sine of Eq 12 with the B = 2πf and A of the paper's tests #2 (dots) and #3
+(Secchi markers); the renderer's truth is that f and A, so the test compares
+the identified frequency and damping with them (the camera, tracking and fit
+chain).  It is *not* a validation and not independent of the model: the motion
+is Eq 12 itself, so a wrong model of the motion could not show here (issue 18).
+The coefficients are then checked through the same Eqs 13-14 on both sides,
+which closes the loop; Eqs 13-14 themselves are checked against the paper's
+printed numbers in tests/aerodb/identify/test_multi.py.
 """
 
 import concurrent.futures as cf
@@ -37,7 +42,7 @@ MODEL = ModelReference(d_m=0.040, iy_kg_m2=9.3e-4)
     [("dot", 29.86, -11.09), ("secchi", 29.53, -11.15)],
     ids=["test2-dots", "test3-secchi"],
 )
-def test_tracking_and_identification_recover_the_coefficients(
+def test_closure_tracking_and_identification_recover_the_rendered_motion(
     tmp_path, markers, frequency_hz, damping_per_s
 ):
     recipe = SyntheticRecipe(
@@ -57,6 +62,10 @@ def test_tracking_and_identification_recover_the_coefficients(
         t_start_s=recipe.t_perturbation_s,
         n_bootstrap=0,
     )
+    # the renderer's truth, the motion itself: f [Hz] and A [1/s] of Eq 12
+    assert result.estimates["frequency_hz"].value == pytest.approx(frequency_hz, rel=0.0025)
+    assert result.estimates["A_per_s"].value == pytest.approx(damping_per_s, rel=0.05)
+    # the same through Eqs 13-14 on both sides (closure, not an independent check)
     cm_alpha = cm_alpha_from_b(2 * np.pi * frequency_hz, FLOW, MODEL)
     cm_q = cm_q_from_a(damping_per_s, FLOW, MODEL)
     got_alpha = result.estimates["cm_alpha"].value

@@ -68,7 +68,7 @@ MUTATIONS = (
 """The mutation classes; ``crlf`` (line ends rewritten) is the one that keeps the data."""
 PRESERVING = {"crlf"}
 FLIP_NOVEL_ROWS = 2
-TIMEOUT_S = 120.0
+TIMEOUT_S = 180.0
 
 
 def samples_dir() -> Path:

@@ -371,7 +371,14 @@ def synth_target_cmd(recipe, out) -> None:
     from aerodb.stereo.synthetic.target import render_target_recipe
 
     try:
-        o = render_target_recipe(_recipe(recipe), out, where=recipe)
+        with click.progressbar(length=2, label="rendering the cameras", file=sys.stderr) as bar:
+            done = [0]
+
+            def tick(k: int, total: int) -> None:
+                bar.update(k - done[0])
+                done[0] = k
+
+            o = render_target_recipe(_recipe(recipe), out, where=recipe, progress=tick)
         click.echo(f"wrote {o}")
     except AerodbError as exc:
         _fail(exc)

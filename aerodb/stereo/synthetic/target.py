@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import csv
 import os
-from collections.abc import Mapping
+from collections.abc import Callable, Mapping
 from pathlib import Path
 from typing import Any
 
@@ -106,7 +106,11 @@ def _write_image(path: Path, img: np.ndarray) -> Path:
 
 
 def render_target_recipe(
-    r: Mapping[str, Any], out: str | os.PathLike[str], *, where: str = "recipe"
+    r: Mapping[str, Any],
+    out: str | os.PathLike[str],
+    *,
+    where: str = "recipe",
+    progress: Callable[[int, int], None] | None = None,
 ) -> Path:
     """Render the cube target of a recipe (module docstring) in both cameras, with the truth.
 
@@ -118,6 +122,9 @@ def render_target_recipe(
         Folder to write (created).
     where : str
         The recipe's file, for messages.
+    progress : callable, optional
+        ``progress(cameras_done, cameras)`` after each camera's image (each is
+        ray-traced, tens of seconds at the paper rig's 1024² px).
 
     Returns
     -------
@@ -146,6 +153,8 @@ def render_target_recipe(
         w = csv.writer(fh)
         w.writerow(["camera", "face", "i", "j", "u", "v"])
         for k, cam in enumerate(cams):
+            if progress is not None:
+                progress(k, len(cams))
             img = render_target(cam, tg, sensor, seed=(seed, k))
             _write_image(o / cam.name, img)
             for f in tg.faces:
@@ -159,6 +168,8 @@ def render_target_recipe(
                     for f in tg.faces
                 }
             )
+    if progress is not None:
+        progress(len(cams), len(cams))
     (o / "picks.toml").write_text(picks_to_toml([c.name for c in cams], picks), encoding="utf-8")
     save_calibration(
         Calibration(cameras=cams, world="target frame (truth)", method="synth"),

@@ -300,6 +300,7 @@ def read_case(
                 check="declared count")
         blocks.append((n, b))
 
+    _check_constraint_types(mesh_root, tname, field, types)
     dims = foam_pressure_dimensions(mesh_root, field, [tname])
     conv = pressure_conversion(dims, rho_inf, where, field)
     field_file = mesh_root / tname / field
@@ -316,6 +317,40 @@ def read_case(
     return surface_from_blocks(
         blocks, source=src, pressure_field=field, factor=conv.factor, pressure_kind=conv.kind
     )
+
+
+_CONSTRAINT_TYPES = ("symmetryPlane", "symmetry", "empty", "wedge", "cyclic", "cyclicAMI",
+                     "processor", "processorCyclic")
+_BFIELD_ENTRY_RE = re.compile(r"([^\s{}();]+)\s*\{[^{}]*?\btype\s+([^\s;]+)\s*;")
+
+
+def _check_constraint_types(root: Path, tname: str, field: str, types: dict[str, str]) -> None:
+    """The field's boundary types agree with the mesh's constraint patch types.
+
+    OpenFOAM requires a constraint patch (symmetryPlane, empty, wedge, cyclic ...)
+    to carry the same type in every field; a boundary file whose patch types were
+    damaged (two type lines swapped) would otherwise select other wall patches.
+    """
+    f = root / tname / field
+    f = f if f.is_file() else Path(f"{f}.gz")
+    if not f.is_file():
+        return
+    text = _COMMENT_RE.sub(" ", read_text(f))
+    k = text.find("boundaryField")
+    if k < 0:
+        return
+    for m in _BFIELD_ENTRY_RE.finditer(text, k):
+        name, ftype = m.group(1).strip('"'), m.group(2)
+        mtype = types.get(name)
+        if mtype is None:
+            continue
+        if (mtype in _CONSTRAINT_TYPES or ftype in _CONSTRAINT_TYPES) and mtype != ftype:
+            raise FormatError(
+                root / "constant" / "polyMesh" / "boundary",
+                f"patch {name!r} is of type {mtype!r} in the mesh but {ftype!r} in {f.name} "
+                "(constraint types must agree)", check="patch types",
+                hint="the boundary file or the field file is damaged",
+            )
 
 
 def _time_name(root: Path, t: float) -> str:

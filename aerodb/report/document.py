@@ -34,7 +34,10 @@ body { font-family: system-ui, sans-serif; max-width: 1100px; margin: 2em auto; 
        color: #222; line-height: 1.45; }
 h1 { border-bottom: 2px solid #446; padding-bottom: .2em; }
 h2 { margin-top: 2em; border-bottom: 1px solid #ccd; }
-table { border-collapse: collapse; margin: 1em 0; font-size: 0.9em; }
+.table-wrap { overflow-x: auto; max-width: 100%; margin: 1em 0; }
+table { border-collapse: collapse; font-size: 0.9em; }
+nav.toc { background: #f7f7fb; border: 1px solid #dde; padding: .4em 1em; margin: 1em 0; }
+nav.toc ul { margin: .2em 0; padding-left: 1.2em; }
 th, td { border: 1px solid #ccd; padding: .25em .6em; text-align: right; }
 th { background: #eef; }
 td:first-child, th:first-child { text-align: left; }
@@ -72,10 +75,23 @@ class Report:
         Title of the report.
     """
 
-    def __init__(self, title: str) -> None:
+    def __init__(self, title: str, *, paths: dict[str | Path, str] | None = None) -> None:
+        """``paths``: folders whose absolute names the page must not show (the machine's),
+        each with what to show instead, e.g. ``{case_dir: "", render_cache: "<renders>/"}``:
+        a path under the case then reads relative to the case.
+        """
         self.title = title
         self.items: list[_Item] = []
         self._names: set[str] = set()
+        roots = sorted(((str(Path(p).resolve()), v) for p, v in (paths or {}).items()),
+                       key=lambda kv: -len(kv[0]))  # the longest root first
+        self._roots = roots
+
+    def _rel(self, text: str) -> str:
+        """``text`` with every registered absolute folder replaced by its label."""
+        for root, label in self._roots:
+            text = text.replace(root + os.sep, label).replace(root, label.rstrip("/") or ".")
+        return text
 
     def heading(self, text: str, level: int = 2) -> None:
         """Add a heading (level 2 or 3)."""
@@ -105,7 +121,7 @@ class Report:
 
     # ----------------------------------------------------------------- output
     def _table_html(self, item: _Item) -> str:
-        df: pd.DataFrame = item.payload
+        df: pd.DataFrame = item.payload.map(lambda v: self._rel(v) if isinstance(v, str) else v)
         d = item.extra["digits"]
         cols = list(df.columns)
         head = "".join(f"<th>{html.escape(str(c))}</th>" for c in cols)
@@ -117,21 +133,49 @@ class Report:
             if item.extra["index"]:
                 cells = f"<td>{html.escape(str(idx))}</td>" + cells
             rows.append(f"<tr>{cells}</tr>")
-        cap = item.extra["caption"]
+        cap = self._rel(item.extra["caption"])
         caption = f"<caption>{html.escape(cap)}</caption>" if cap else ""
         body = "".join(rows)
         return f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
     def _table_md(self, item: _Item) -> str:
-        df: pd.DataFrame = item.payload
+        df: pd.DataFrame = item.payload.map(lambda v: self._rel(v) if isinstance(v, str) else v)
         d = item.extra["digits"]
         cols = ([str(df.index.name or "")] if item.extra["index"] else []) + [str(c) for c in df]
         lines = ["| " + " | ".join(cols) + " |", "|" + "---|" * len(cols)]
         for idx, row in df.iterrows():
             vals = ([str(idx)] if item.extra["index"] else []) + [_fmt(v, d) for v in row]
             lines.append("| " + " | ".join(v.replace("|", "\\|") for v in vals) + " |")
-        cap = item.extra["caption"]
+        cap = self._rel(item.extra["caption"])
         return (f"*{cap}*\n\n" if cap else "") + "\n".join(lines)
+
+    def _anchors(self) -> dict[int, str]:
+        """An HTML id per heading (its position in :attr:`items`), unique, from its text."""
+        out: dict[int, str] = {}
+        seen: set[str] = set()
+        for k, item in enumerate(self.items):
+            if item.kind != "heading":
+                continue
+            base = "".join(c if c.isalnum() else "-" for c in str(item.payload).lower())
+            base = "-".join(p for p in base.split("-") if p) or "section"
+            name, n = base, 2
+            while name in seen:
+                name, n = f"{base}-{n}", n + 1
+            seen.add(name)
+            out[k] = name
+        return out
+
+    def _toc_html(self, anchors: dict[int, str]) -> str:
+        """The table of contents: every heading of level 2 and 3, linked to its anchor."""
+        rows = []
+        for k, name in anchors.items():
+            item = self.items[k]
+            if item.extra["level"] in (2, 3):
+                pad = ' style="margin-left:1.2em"' if item.extra["level"] == 3 else ""
+                rows.append(f'<li{pad}><a href="#{name}">{html.escape(item.payload)}</a></li>')
+        if not rows:
+            return ""
+        return f'<nav class="toc"><strong>Contents</strong><ul>{"".join(rows)}</ul></nav>'
 
     def write(self, out_dir: str | Path) -> dict[str, Path]:
         """Write the HTML page, the figures (PNG, SVG) and the Markdown summary.
@@ -146,26 +190,29 @@ class Report:
         figdir.mkdir(parents=True, exist_ok=True)
         body, md = [f"<h1>{html.escape(self.title)}</h1>"], [f"# {self.title}", ""]
         written: list[Path] = []
-        for item in self.items:
+        anchors = self._anchors()
+        body.append(self._toc_html(anchors))
+        for k, item in enumerate(self.items):
             if item.kind == "heading":
                 lvl = item.extra["level"]
-                body.append(f"<h{lvl}>{html.escape(item.payload)}</h{lvl}>")
+                body.append(f'<h{lvl} id="{anchors[k]}">{html.escape(item.payload)}</h{lvl}>')
                 md += ["#" * lvl + " " + item.payload, ""]
             elif item.kind == "paragraph":
                 cls = ' class="note"' if item.extra["note"] else ""
-                body.append(f"<p{cls}>{html.escape(item.payload)}</p>")
-                md += [item.payload, ""]
+                text = self._rel(item.payload)
+                body.append(f"<p{cls}>{html.escape(text)}</p>")
+                md += [text, ""]
             elif item.kind == "verdict":
                 ok = item.extra["passed"]
                 cls = "verdict-pass" if ok else "verdict-fail"
                 body.append(f'<p class="{cls}">{html.escape(item.payload)}</p>')
                 md += [f"**{item.payload}**", ""]
-            elif item.kind == "table":
-                body.append(self._table_html(item))
+            elif item.kind == "table":  # wide tables scroll sideways, never off the page
+                body.append(f'<div class="table-wrap">{self._table_html(item)}</div>')
                 md += [self._table_md(item), ""]
             else:
                 fig: Figure = item.payload
-                name, cap = item.extra["name"], item.extra["caption"]
+                name, cap = item.extra["name"], self._rel(item.extra["caption"])
                 png = io.BytesIO()
                 fig.savefig(png, format="png")
                 _atomic_write(figdir / f"{name}.png", png.getvalue())

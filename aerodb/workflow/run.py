@@ -363,7 +363,11 @@ def _check_sections(rep: Report, regressions: list[RegressionReport]) -> None:
 
 
 def _write_report(case, analysis, miro, ingest, regressions, steps, timings, out, db_url):
-    rep = Report(f"{case.cfd.title}")
+    from aerodb.workflow.cache import RenderCache
+
+    # paths relative to the case and to the report: the page shows no folder of this machine
+    rep = Report(f"{case.cfd.title}", paths={case.folder: "", out: "",
+                                               RenderCache.default().root: "<render cache>/"})
     head = ingest.head
     rep.paragraph(
         f"Case {case.name} ({case.path}); generated {datetime.now(UTC):%Y-%m-%d %H:%M UTC} by "

@@ -680,11 +680,9 @@ class _XmlBlocks:
 
 def _xml_root(raw: bytes, path: Path) -> tuple[Any, bytes | None, int]:
     """The parsed XML (appended raw data cut out first), that data and its offset."""
-    head = raw[:4096]
     if b"<!DOCTYPE" in raw or b"<!ENTITY" in raw[:65536]:
         raise FormatError(path, "DOCTYPE/ENTITY declarations are not accepted in a VTK XML "
                           "file (external entities are never resolved)", check="XML safety")
-    del head
     appended: bytes | None = None
     app_at = 0
     start = raw.find(b"<AppendedData")

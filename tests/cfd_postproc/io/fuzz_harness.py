@@ -710,7 +710,6 @@ def fuzz_target(name: str, n: int, seed: int, worker: Worker, base: Path,
     rng = random.Random(f"{seed}:{name}")
     for k in range(n):
         cls = classes[k % len(classes)]
-        state = rng.getstate()
         data = mutate(original, cls, rng, text=target.text)
         if data == original and cls not in PRESERVING:
             data = mutate(original, cls, rng, text=target.text)
@@ -731,7 +730,6 @@ def fuzz_target(name: str, n: int, seed: int, worker: Worker, base: Path,
                 stem = f"{name}-{cls}-{seed}-{k}"
                 (keep / f"{stem}{Path(target.mutate).suffix or '.bin'}").write_bytes(data)
                 (keep / f"{stem}.json").write_text(json.dumps(info, indent=1, default=str))
-        del state
     mfile.write_bytes(original)
     fig.seconds = time.monotonic() - t0
     return fig

@@ -127,9 +127,13 @@ def _figures(report: Report, analysis: CaseAnalysis) -> None:
         if any(curves.values()):
             fig = figures.pressure_profiles(curves, p_inf=fs.p, d_m=d,
                                             title=f"Outer wall pressure, α = {a:g}°")
+            has_cavity = any(ca.configuration.cavity_patches for ca in confs.values())
+            names = ", ".join(confs)
+            what = (f"with and without cavity ({names})" if has_cavity and len(confs) > 1
+                    else f"of {names}")  # the caption says what the case holds
+            fig_ref = f" (paper Fig. {10 + k})" if has_cavity else ""
             report.figure(fig, f"outer_profiles_aoa{a:g}",
-                          f"Outer pressure profiles with and without cavity at α = {a:g}° "
-                          f"(paper Fig. {10 + k})")
+                          f"Outer pressure profiles {what} at α = {a:g}°{fig_ref}")
     cav_curves = {}
     for n, ca in confs.items():
         if ca.configuration.cavity_patches:

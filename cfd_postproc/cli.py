@@ -417,6 +417,89 @@ def sweep(case_file, as_json):
     click.echo(result.comparison.to_string(float_format=lambda v: f"{v:.4g}"))
 
 
+@cli.command("export")
+@click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
+@click.option("--out", "out", required=True, type=click.Path(dir_okay=False, path_type=Path),
+              help="File to write: .vtp/.vtk (VTK), .dat (Tecplot), .vtu, .xdmf, or .pvd "
+                   "(a ParaView collection over --steps, one .vtp per PATH beside it).")
+@click.option("--steps", default=None,
+              help="Comma-separated step of each PATH in a .pvd, e.g. the angles of attack "
+                   "[deg] 0,1,2 (default 0, 1, 2, ...).")
+@click.option("--format", "fmt", type=click.Choice(FORMATS), default="auto", show_default=True,
+              help="Reader; auto detects it from the name and content.")
+@click.option("--time", "time_", default="latest", show_default=True,
+              help="Solution time of an OpenFOAM case: latest or a number.")
+@click.option("--patches", default=None, help="Comma-separated patches (zones) to export.")
+@click.option("--case", "case_path", type=click.Path(exists=True, path_type=Path), default=None,
+              help="Export the model's patches of this case (with --variant).")
+@click.option("--variant", default=None, help="The configuration of --case.")
+@click.option("--all-patches", is_flag=True, help="Every patch of a surfaces folder.")
+@click.option("--p-ref", type=float, default=0.0, show_default=True,
+              help="Reference pressure subtracted in the face loads [Pa, absolute].")
+@click.option("--ref-point", default="0,0,0", show_default=True,
+              help="Moment reference point X,Y,Z [m] of the face moments.")
+@click.option("--mach", type=float, help="Free stream for Cp (with --p-inf, --t-inf).")
+@click.option("--p-inf", type=float, help="Free-stream static pressure [Pa].")
+@click.option("--t-inf", type=float, help="Free-stream static temperature [K].")
+@click.option("--rho-inf", type=float, help="Free-stream density [kg/m³] for kinematic pressure.")
+@_handle_errors
+def export_cmd(paths, out, steps, fmt, time_, patches, case_path, variant, all_patches, p_ref,
+               ref_point, mach, p_inf, t_inf, rho_inf):
+    """Write integrated surfaces for ParaView or Tecplot: p, Cp, patch ids, face loads.
+
+    Each face carries p [Pa], Cp (with the free stream), patch_id (names in
+    the field patch_names) and its pressure force force_N [N] and moment
+    moment_Nm [N m] about --ref-point: their sums are what `integrate` prints.
+
+    \b
+    Example (the cavity model over α, for ParaView):
+      cfd-postproc export cases/drev_isl_m2/cfd/cavity/aoa{0,1,2}/postProcessing/surfaces \\
+        --case cases/drev_isl_m2 --variant cavity --p-ref 51122 --ref-point 0.105,0,0 \\
+        --mach 2 --p-inf 51122 --t-inf 166.7 --steps 0,1,2 --out cavity.pvd
+    """
+    from . import io
+    from .export import surface_dataset, write_collection, write_surface
+    from .flow import FreeStream
+
+    ref = _vector(ref_point, "--ref-point")
+    given = [v is not None for v in (mach, p_inf, t_inf)]
+    if any(given) and not all(given):
+        raise click.UsageError("--mach, --p-inf and --t-inf go together")
+    fs = FreeStream.from_static(mach, p_inf, t_inf) if all(given) else None
+    patch_list = _integration_patches(patches, case_path, variant, all_patches)
+    pvd = out.suffix.lower() == ".pvd"
+    if len(paths) > 1 and not pvd:
+        raise click.UsageError(f"{len(paths)} surfaces need a .pvd --out (one file each)")
+    if steps is None:
+        values = [float(k) for k in range(len(paths))]
+    else:
+        try:
+            values = [float(v) for v in steps.split(",")]
+        except ValueError:
+            raise click.BadParameter(f"{steps!r}: expected numbers, e.g. 0,1,2",
+                                     param_hint="--steps") from None
+        if len(values) != len(paths) or not all(math.isfinite(v) for v in values):
+            raise click.BadParameter(f"{len(values)} finite steps for {len(paths)} surfaces",
+                                     param_hint="--steps")
+    written = []
+    for k, (path, step) in enumerate(zip(paths, values, strict=True)):
+        surface = io.read_surface(path, format=fmt, time=_time(time_), patches=patch_list,
+                                  rho_inf=rho_inf)
+        if patch_list is None and not all_patches and Path(path).is_dir() \
+                and len(surface.patch_names) > 1:
+            raise click.UsageError(
+                f"{path} holds the patches {', '.join(surface.patch_names)}: say which are the "
+                "model's with --patches, or --case CASE --variant V, or --all-patches")
+        ds = surface_dataset(surface, p_ref=p_ref, ref_point=ref,
+                             q_pa=None if fs is None else fs.q,
+                             p_inf_pa=None if fs is None else fs.p)
+        target = out.with_name(f"{out.stem}_{k}.vtp") if pvd else out
+        written.append((step, write_surface(ds, target)))
+    if pvd:
+        write_collection(written, out)
+    click.echo(f"wrote {out}" + (f" ({len(written)} surfaces)" if pvd else ""))
+
+
 def main(argv: list[str] | None = None) -> None:
     """Console-script entry point."""
     cli.main(args=argv, prog_name="cfd-postproc")

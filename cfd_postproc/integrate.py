@@ -37,11 +37,16 @@ import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
 from ._frozen import FrozenDict
-from .errors import OpenSurfaceWarning, OrientationError, ReferenceValueError
+from .errors import (
+    MissingConnectivityError,
+    OpenSurfaceWarning,
+    OrientationError,
+    ReferenceValueError,
+)
 from .orientation import OrientationReport, check_orientation, fix_orientation
 from .surface import Surface
 
-__all__ = ["IntegrationResult", "Loads", "integrate_pressure", "triangulate"]
+__all__ = ["IntegrationResult", "Loads", "face_loads", "integrate_pressure", "triangulate"]
 
 
 def _vec3(value: ArrayLike, name: str) -> NDArray:
@@ -282,6 +287,47 @@ def _point_loads(surface: Surface, p_ref: float, ref: NDArray, n_p: int) -> tupl
 
     force, moment = _blocks(t_all.shape[1], n_p, block)
     return force / 6.0, moment / 24.0
+
+
+def face_loads(
+    surface: Surface, *, p_ref: float = 0.0, ref_point: ArrayLike = (0.0, 0.0, 0.0)
+) -> tuple[NDArray, NDArray]:
+    """Each face's pressure force [N] and its moment [N m] about ``ref_point``.
+
+    The terms whose sums :func:`integrate_pressure` gives: for face pressure
+    ``f_f = (p_f − p_ref) S_f`` and ``m_f = (c_f − x_ref) × f_f``; for point
+    pressure the exact integrals over each face's triangles (linear pressure),
+    ``∫ p n dA = e Σp / 6`` and ``∫ r × p n dA = [Σ_k (p_k + Σp) r_k] × e / 24``
+    with e twice a triangle's area vector.  Their sum over the faces of a patch
+    is that patch's load (a test checks it).
+
+    Returns
+    -------
+    force, moment : (F, 3) ndarray
+    """
+    ref = _vec3(ref_point, "ref_point")
+    dp = surface.absolute_pressure() - float(p_ref)
+    if surface.pressure_location == "cell":
+        force = surface.face_areas * dp[:, None]
+        return force, np.cross(surface.face_centres - ref, force)
+    if not surface.has_connectivity:
+        msg = f"{surface.source.describe()}: point pressure needs the faces' connectivity"
+        raise MissingConnectivityError(msg)
+    if (np.diff(surface.offsets) == 3).all():
+        tris, face_of = surface.connectivity.reshape(-1, 3), np.arange(surface.n_faces)
+    else:
+        tris, face_of = triangulate(surface.offsets, surface.connectivity)
+    r = surface.points[tris] - ref  # (T, 3 vertices, 3)
+    e = np.cross(r[:, 1] - r[:, 0], r[:, 2] - r[:, 0])
+    p = dp[tris]
+    ps = p.sum(axis=1)
+    q = np.einsum("tk,tkj->tj", p + ps[:, None], r)
+    f_t, m_t = e * (ps / 6.0)[:, None], np.cross(q, e) / 24.0
+    force = np.zeros((surface.n_faces, 3))
+    moment = np.zeros((surface.n_faces, 3))
+    np.add.at(force, face_of, f_t)
+    np.add.at(moment, face_of, m_t)
+    return force, moment
 
 
 def integrate_pressure(

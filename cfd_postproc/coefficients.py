@@ -431,6 +431,21 @@ class SweepResult:
         cm_b = transfer_cm(self.cm, self.cn, x_a, x_b, self.reference.length_m)
         return _linear_fit(self.alpha_rad, cm_b, self.cm_fit.through_origin).slope_stderr
 
+    def to_frame(self):
+        """The solutions as a :class:`pandas.DataFrame`: ``alpha_deg``, ``alpha_rad``,
+        ``CX``, ``CN``, ``Cm`` (about ``reference.point_m``) and the fitted lines
+        ``CN_fit``, ``Cm_fit`` at each α; the derivatives stay in :meth:`to_dict`.
+        """
+        import pandas as pd
+
+        a = np.asarray(self.alpha_rad, float)
+        return pd.DataFrame({
+            "alpha_deg": np.degrees(a), "alpha_rad": a, "CX": self.cx, "CN": self.cn,
+            "Cm": self.cm,
+            "CN_fit": self.cn_fit.intercept + self.cn_fit.slope * a,
+            "Cm_fit": self.cm_fit.intercept + self.cm_fit.slope * a,
+        })
+
     def to_dict(self) -> dict:
         """JSON-ready form."""
         return {

@@ -141,6 +141,29 @@ class IntegrationResult:
     orientation: OrientationReport | None = None
     pressure_location: str = "cell"
 
+    def to_frame(self):
+        """The loads as a :class:`pandas.DataFrame`: one row per patch and ``TOTAL``.
+
+        Columns ``Fx_N, Fy_N, Fz_N, Mx_Nm, My_Nm, Mz_Nm`` (about ``ref_x_m …``),
+        ``area_m2``, ``n_faces``, and ``kind`` (``pressure``, ``viscous``).
+        """
+        import pandas as pd
+
+        rows = []
+        parts = [("pressure", dict(self.patches), self.total)]
+        if self.viscous_total is not None:
+            parts.append(("viscous", dict(self.viscous_patches), self.viscous_total))
+        for kind, patches, total in parts:
+            for name, ld in [*patches.items(), ("TOTAL", total)]:
+                rows.append({"kind": kind, "patch": name,
+                             **dict(zip(("Fx_N", "Fy_N", "Fz_N"), ld.force.tolist(), strict=True)),
+                             **dict(zip(("Mx_Nm", "My_Nm", "Mz_Nm"), ld.moment.tolist(),
+                                        strict=True)),
+                             **dict(zip(("ref_x_m", "ref_y_m", "ref_z_m"), ld.ref_point.tolist(),
+                                        strict=True)),
+                             "area_m2": ld.area, "n_faces": ld.n_faces})
+        return pd.DataFrame(rows)
+
     def to_dict(self) -> dict:
         """JSON-ready form (the ``cfd-postproc integrate --json`` object)."""
         out = {

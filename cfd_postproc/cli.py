@@ -417,6 +417,77 @@ def sweep(case_file, as_json):
     click.echo(result.comparison.to_string(float_format=lambda v: f"{v:.4g}"))
 
 
+@cli.command("history")
+@click.argument("path", type=click.Path(exists=True, path_type=Path))
+@click.option("--last", type=click.FloatRange(0, 1, min_open=True), default=0.2,
+              show_default=True, help="The window: this fraction of the samples at the end.")
+@click.option("--from", "start", type=float, default=None,
+              help="The window: every sample from this time [s] or iteration on (not --last).")
+@click.option("--columns", default=None, help="Comma-separated quantities (default all).")
+@click.option("--plot", "plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
+              help="Write a figure of the histories with the window shaded (.png or .svg).")
+@click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
+@_handle_errors
+def history_cmd(path, last, start, columns, plot, as_json):
+    """Has it converged? Mean, drift and range of solver force or coefficient histories.
+
+    Reads an OpenFOAM forces or forceCoeffs output (file or postProcessing/<name>,
+    restarts merged) or a Fluent report .out / monitor .csv, and prints per
+    quantity, over the window: mean, std, min, max, range, and the drift (the
+    change of the least-squares line over the window) also relative to the mean.
+
+    \b
+    Example:
+      cfd-postproc history cases/drev_isl_m2/cfd/cavity/aoa0/postProcessing/forceCoeffs \\
+          --last 0.3 --columns Cd,Cl --plot cd.png
+    """
+    from . import io
+    from .history import history_frame, window_stats
+
+    fmt = io.detect_format(path)
+    readers = {"openfoam-coeffs": io.read_force_coefficients, "openfoam-forces": io.read_forces,
+               "fluent-report": io.read_report}
+    if fmt not in readers:
+        raise click.UsageError(f"{path}: a {fmt} export, not a force or coefficient history "
+                               f"({', '.join(readers)})")
+    frame = history_frame(readers[fmt](path))
+    cols = [c.strip() for c in columns.split(",")] if columns else None
+    stats = window_stats(frame, last=last, start=start, columns=cols)
+    if plot is not None:
+        _plot_history(frame, stats, plot)
+    if as_json:
+        click.echo(json.dumps({"path": str(path), "format": fmt,
+                               "stats": stats.reset_index().to_dict(orient="records")},
+                              indent=2))
+        return
+    w = stats.iloc[0]
+    click.echo(f"{path} ({fmt}): window {w['t_start']:g} … {w['t_end']:g}, {int(w['n'])} samples")
+    click.echo(stats.drop(columns=["n", "t_start", "t_end"]).to_string(
+        float_format=lambda v: f"{v:.6g}"))
+
+
+def _plot_history(frame, stats, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    names = list(stats.index)
+    fig, axes = plt.subplots(len(names), 1, figsize=(7.5, 1.9 * len(names) + 0.6),
+                             sharex=True, squeeze=False, layout="constrained")
+    for ax, name in zip(axes[:, 0], names, strict=True):
+        ax.plot(frame["time"], frame[name], lw=0.8)
+        s = stats.loc[name]
+        ax.axvspan(s["t_start"], s["t_end"], color="C2", alpha=0.12)
+        ax.axhline(s["mean"], color="C3", lw=0.8, ls="--")
+        ax.set_ylabel(name)
+        ax.grid(alpha=0.3)
+    axes[-1, 0].set_xlabel("time [s] or iteration")
+    fig.suptitle("History; shaded: the window of the statistics, dashed: its mean")
+    fig.savefig(path)
+    plt.close(fig)
+
+
 @cli.command("export")
 @click.argument("paths", nargs=-1, required=True, type=click.Path(exists=True, path_type=Path))
 @click.option("--out", "out", required=True, type=click.Path(dir_okay=False, path_type=Path),

@@ -16,6 +16,24 @@ module                    format                                  direction
 an ``aerodb.records`` document, a CFD sweep (self-describing) or an
 identification result (which needs the configuration it was measured on:
 ``identify=`` the keyword arguments of :func:`records_from_identify`).
+
+Inputs: one policy for every reader
+-----------------------------------
+* Text is UTF-8 (a byte-order mark is dropped); any other encoding is a
+  :class:`~aerodb.errors.RecordFileError` naming the byte offset and the line
+  (:mod:`aerodb._text`).
+* "Not given" is only an absent key (TOML, JSON) or an empty cell (CSV; ``""``
+  in a TOML ``[[series]]`` array).
+* ``nan``, ``inf`` (and JSON's ``NaN``/``Infinity``) in a numeric field are an
+  error naming the file, the entry (line, ``records[i]``, ``[[value]] #n``) and
+  the field; never "not given" and never a stored number.
+* The attitude tables the identification reads (Parquet, CSV;
+  :func:`aerodb.stereo.attitude.table.read_table`) are the one place where NaN
+  has a meaning: an angle of a frame without a pose.  Such rows are skipped and
+  counted; a non-finite time is an error.
+
+Outputs: control characters (other than tab and newline in free text) are
+escaped in CSV, JSON and DAVE-ML exports, so that what is written reads back.
 """
 
 from __future__ import annotations

@@ -1,4 +1,8 @@
-"""Reading a text file for the record readers, with the errors they share."""
+"""Reading a text file for the record readers, with the errors they share.
+
+The decoding is :func:`aerodb._text.read_utf8` (one UTF-8 policy for every text
+input of the package); here its errors are :class:`~aerodb.errors.RecordFileError`.
+"""
 
 from __future__ import annotations
 
@@ -7,19 +11,19 @@ import math
 from pathlib import Path
 from typing import Any
 
+from aerodb._text import read_utf8
 from aerodb.errors import IngestError, RecordFileError
 
 __all__ = ["finite_number", "load_json", "read_text"]
 
 
-def read_text(path: str | Path, *, encoding: str = "utf-8") -> str:
-    """Return the text of a file; a missing, unreadable or non-UTF-8 file is a RecordFileError."""
-    try:
-        return Path(path).read_text(encoding=encoding)
-    except OSError as exc:
-        raise RecordFileError(path, f"cannot read: {exc.strerror}") from None
-    except UnicodeDecodeError as exc:
-        raise RecordFileError(path, f"not UTF-8 text ({exc.reason})") from None
+def read_text(path: str | Path) -> str:
+    """Return the text of a UTF-8 file (a byte-order mark dropped).
+
+    A missing, unreadable or non-UTF-8 file is a RecordFileError; the latter
+    names the byte offset and the line of the first byte that does not decode.
+    """
+    return read_utf8(path, what="record file", error=RecordFileError)
 
 
 def load_json(path: str | Path) -> Any:

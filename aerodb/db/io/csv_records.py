@@ -18,6 +18,14 @@ Writing
 -------
 Floats are written with ``repr`` (shortest exact form), angles in radians, so
 that reading an export back gives records equal to the stored ones.
+
+CSV has no escape for control characters: a text field holding one (other than
+tab, newline and carriage return, which are quoted) is refused with an
+:class:`~aerodb.errors.ArgumentError` naming the record and the field (export
+as JSON, which escapes them, or fix the text).  Comment lines show them as
+visible escapes (``\x1b``).  NaN and infinity are never written (a record
+cannot hold them) and never read: a ``nan`` cell is an error naming the file,
+line and column; "not given" is only an empty cell.
 """
 
 from __future__ import annotations
@@ -27,6 +35,7 @@ import io
 from collections.abc import Iterable, Sequence
 from pathlib import Path
 
+from aerodb._text import control_chars, escape_controls
 from aerodb.db.io._text import read_text
 from aerodb.db.records import (
     ACCEPTED_FIELDS,
@@ -54,7 +63,7 @@ def read_csv(path: str | Path) -> list[CoefficientRecord]:
         the file and line prefixed.
     """
     path = Path(path)
-    text = read_text(path, encoding="utf-8-sig")
+    text = read_text(path)
     # Comment lines may only precede the header; blank them so line numbers stay true.
     lines = text.split("\n")
     for i, line in enumerate(lines):
@@ -124,12 +133,20 @@ def _record(path: Path, header: list[str], cells: list[str], n: int) -> Coeffici
     return record_from_row(row, origin=f"{path}, line {n}")
 
 
-def _cell(value: object) -> str:
+def _cell(value: object, where: str = "", name: str = "") -> str:
     if value is None:
         return ""
     if isinstance(value, float):
         return repr(value)
-    return str(value)
+    text = str(value)
+    bad = control_chars(text)
+    if bad:
+        shown = ", ".join(f"U+{ord(c):04X}" for c in bad)
+        raise ArgumentError(
+            f"{where}: {name} holds the control character(s) {shown}, which CSV cannot "
+            "escape; export as JSON (it escapes them) or fix the text"
+        )
+    return text
 
 
 def format_csv(
@@ -153,14 +170,16 @@ def format_csv(
     buf = io.StringIO()
     for c in comments:
         for line in str(c).splitlines() or [""]:
-            buf.write(f"# {line}\n")
+            buf.write(f"# {escape_controls(line)}\n")
     writer = csv.writer(buf, lineterminator="\n")
     writer.writerow([*ROW_FIELDS, *extra_cols])
     for i, rec in enumerate(recs):
         row = record_to_row(rec)
         more = extra[i] if extra is not None else {}
+        where = f"record {i + 1} ({rec.coefficient}, {rec.configuration.model})"
         writer.writerow(
-            [_cell(row[f]) for f in ROW_FIELDS] + [_cell(more.get(k)) for k in extra_cols]
+            [_cell(row[f], where, f) for f in ROW_FIELDS]
+            + [_cell(more.get(k), where, k) for k in extra_cols]
         )
     return buf.getvalue()
 

@@ -133,10 +133,35 @@ def _num(x: float) -> str:
     return repr(float(x))
 
 
+# Characters XML 1.0 cannot hold, not even as a character reference: the C0 controls
+# other than tab, newline and carriage return, lone surrogates, U+FFFE and U+FFFF.
+_XML_INVALID = re.compile("[\x00-\x08\x0b\x0c\x0e-\x1f\ud800-\udfff\ufffe\uffff]")
+
+
+def _xml_text(text: str) -> str:
+    """``text`` with the characters XML cannot hold shown as ``\\xNN``/``\\uNNNN`` escapes.
+
+    For the display fields (names, titles, descriptions, commit messages); the
+    data a file is read back from is the JSON of :func:`_xml_json`.
+    """
+
+    def esc(m: re.Match[str]) -> str:
+        c = ord(m.group())
+        return f"\\x{c:02x}" if c < 0x100 else f"\\u{c:04x}"
+
+    return _XML_INVALID.sub(esc, text)
+
+
+def _xml_json(doc: Any) -> str:
+    """JSON text that XML can hold: such characters as JSON ``\\uNNNN`` escapes (exact)."""
+    text = json.dumps(doc, ensure_ascii=False, allow_nan=False)
+    return _XML_INVALID.sub(lambda m: f"\\u{ord(m.group()):04x}", text)
+
+
 def _sub(parent: ET.Element, tag: str, text: str | None = None, **attrib: str) -> ET.Element:
-    el = ET.SubElement(parent, tag, {k.rstrip("_"): v for k, v in attrib.items()})
+    el = ET.SubElement(parent, tag, {k.rstrip("_"): _xml_text(v) for k, v in attrib.items()})
     if text is not None:
-        el.text = text
+        el.text = _xml_text(text)
     return el
 
 
@@ -260,11 +285,8 @@ def write_daveml(
             varID=tid,
             units=_UNITS[first.unit],
         )
-        _sub(
-            var,
-            "description",
-            _META_PREFIX + json.dumps(_meta(pts), ensure_ascii=False, allow_nan=False),
-        )
+        desc = _sub(var, "description")
+        desc.text = _META_PREFIX + _xml_json(_meta(pts))
         _sub(var, "isOutput")
     for tid, axes, pts, _key in tables:
         for ax in axes:

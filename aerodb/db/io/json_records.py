@@ -12,6 +12,11 @@ Each record is the flat row form of :data:`aerodb.db.records.ROW_FIELDS` with
 objects; a record may also carry ``db_*`` metadata keys (its key and commit),
 which are ignored on reading.  Angles are in radians; JSON numbers are written
 with ``repr`` precision, so reading an export gives equal records.
+
+Control characters in text are written as JSON escapes (``\u001b``, also DEL
+and the C1 controls), so the file is safe to show and reads back exactly.  NaN
+and infinity are never written; on reading, a non-finite number in a record's
+numeric field is an error naming the file, ``records[i]`` and the field.
 """
 
 from __future__ import annotations
@@ -21,6 +26,7 @@ from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from aerodb._text import json_text
 from aerodb.db.io._text import load_json
 from aerodb.db.records import CoefficientRecord, record_from_row, record_to_row
 from aerodb.errors import ArgumentError, RecordFileError
@@ -62,9 +68,7 @@ def write_json(
 ) -> int:
     """Write records as an ``aerodb.records`` JSON file; return the number written."""
     doc = records_to_json(records, meta=meta, extra=extra)
-    Path(path).write_text(
-        json.dumps(doc, indent=1, ensure_ascii=False, allow_nan=False) + "\n", encoding="utf-8"
-    )
+    Path(path).write_text(json_text(doc, indent=1) + "\n", encoding="utf-8")
     return len(doc["records"])
 
 

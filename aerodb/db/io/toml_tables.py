@@ -30,8 +30,18 @@ Field names are those of :data:`aerodb.db.records.ROW_FIELDS` (``alpha_deg``
 etc. accepted).  ``parameters`` is a table (merged with the defaults' table) and
 ``inputs`` an array of ``{path, sha256}`` tables.  In a ``[[series]]`` every
 array field must have the same length; ``parameters`` and ``regress`` entries
-may be arrays too; an element ``nan`` means "not given" (a ``nan`` value skips
-that element: nothing was printed there).
+may be arrays too; an element ``nan`` or ``""`` is a gap: that element's field
+is "not given" (a gap in ``value`` skips the element: nothing was printed there).
+
+NaN and infinity
+----------------
+Outside a ``[[series]]`` array ``nan`` is never "not given": a ``nan`` or
+``inf`` in any field (of ``[defaults]``, a ``[[value]]``, a scalar of a
+``[[series]]``, ``parameters``, ``regress``, ``[table]``, ``[regress]``) is a
+:class:`~aerodb.errors.RecordFileError` naming the file, the line of the entry
+and the field; so is ``inf`` in a series array.  "Not given" is only an absent
+key, or the explicit gap of a series array (TOML has no null).  This is the
+policy of every record reader (CSV, JSON, TOML; see :mod:`aerodb.db.io`).
 
 The ``regress`` entries are not part of the records; :func:`read_toml` returns
 them beside the records (:class:`ReferenceTable`).
@@ -84,12 +94,46 @@ def _header_lines(text: str, name: str) -> list[int]:
     return [n for n, line in enumerate(text.splitlines(), start=1) if pattern.match(line)]
 
 
-def _is_nan(x: Any) -> bool:
-    return isinstance(x, float) and math.isnan(x)
+def _gap(x: Any) -> Any:
+    """A series element: ``nan`` and ``""`` are a gap ("not given": ``None``)."""
+    if (isinstance(x, float) and math.isnan(x)) or (isinstance(x, str) and x == ""):
+        return None
+    return x
 
 
-def _denan(x: Any) -> Any:
-    return None if _is_nan(x) else x
+def _check_finite(
+    path: Path,
+    value: Any,
+    where: str,
+    field_name: str,
+    line: int | None,
+    *,
+    series: bool = False,
+    depth: int = 0,
+) -> None:
+    """Refuse ``nan``/``inf`` anywhere in ``value`` (tables and arrays walked).
+
+    With ``series``, ``nan`` elements of the arrays a ``[[series]]`` expands (its
+    fields and those of its ``parameters``/``regress`` tables) are gaps, allowed.
+    """
+    if isinstance(value, float) and not math.isfinite(value):
+        raise RecordFileError(
+            path,
+            f"{where}: {field_name} is {value!r}, not a finite number",
+            line=line,
+            hint='nan is not "not given": leave the key out'
+            + ("" if series else " (a gap in a [[series]] array may be nan or \"\")"),
+        )
+    if isinstance(value, dict):
+        for k, v in value.items():
+            _check_finite(path, v, where, f"{field_name}.{k}", line, series=series,
+                          depth=depth + 1)
+    elif isinstance(value, list):
+        expands = series and depth <= 1 and field_name != "inputs"
+        for j, v in enumerate(value):
+            if expands and isinstance(v, float) and math.isnan(v):
+                continue  # a gap of a series array
+            _check_finite(path, v, where, f"{field_name}[{j}]", line, depth=depth + 1)
 
 
 def read_toml(path: str | Path) -> ReferenceTable:
@@ -127,6 +171,9 @@ def read_toml(path: str | Path) -> ReferenceTable:
             path, "[defaults] cannot hold regress; put it in [regress] or on a value"
         )
     _check_fields(path, defaults, "[defaults]", None)
+    for section, body in (("[defaults]", defaults), ("[table]", meta), ("[regress]", regress)):
+        for k, v in body.items():
+            _check_finite(path, v, section, k, None)
     if "citation" not in defaults and isinstance(meta.get("citation"), str):
         defaults = {**defaults, "citation": meta["citation"]}
     records: list[CoefficientRecord] = []
@@ -140,9 +187,11 @@ def read_toml(path: str | Path) -> ReferenceTable:
             line = lines[i] if i < len(lines) else None
             where = f"{path}, line {line}" if line else f"{path}, [[{kind}]] #{i + 1}"
             _check_fields(path, entry, f"[[{kind}]] #{i + 1}", line)
+            for k, v in entry.items():
+                _check_finite(path, v, f"[[{kind}]] #{i + 1}", k, line, series=kind == "series")
             rows = [entry] if kind == "value" else _expand(path, entry, i, line)
             for j, row in enumerate(rows):
-                if kind == "series" and row.get("value") is None:
+                if kind == "series" and row.get("value") is None:  # a gap: nothing printed
                     continue
                 origin = where if kind == "value" else f"{where} (element {j + 1})"
                 rec, check = _record(path, defaults, row, origin)
@@ -190,10 +239,10 @@ def _expand(path: Path, entry: Mapping[str, Any], i: int, line: int | None) -> l
         row: dict[str, Any] = {}
         for k, v in entry.items():
             if k in ("parameters", "regress") and isinstance(v, dict):
-                row[k] = {kk: _denan(vv[j] if isinstance(vv, list) else vv) for kk, vv in v.items()}
+                row[k] = {kk: _gap(vv[j] if isinstance(vv, list) else vv) for kk, vv in v.items()}
                 row[k] = {kk: vv for kk, vv in row[k].items() if vv is not None}
             elif isinstance(v, list) and k != "inputs":
-                row[k] = _denan(v[j])
+                row[k] = _gap(v[j])
             else:
                 row[k] = v
         out.append(row)
@@ -212,7 +261,6 @@ def _record(
             raise IngestError(f"{origin}: parameters must be a table")
         params.update(src)
     row["parameters"] = params
-    row = {k: _denan(v) for k, v in row.items()}
     check = entry.get("regress", {})
     if not isinstance(check, dict):
         raise RecordFileError(path, f"{origin}: regress must be a table, e.g. {{ abs = 0.01 }}")

@@ -383,6 +383,10 @@ def _write_report(case, analysis, miro, ingest, regressions, steps, timings, out
         from aerodb.workflow.report_miro import add_miro_sections
 
         add_miro_sections(rep, case, miro)
+    if head is not None:
+        from aerodb.workflow.report_compare import add_comparison_sections
+
+        add_comparison_sections(rep, db_url, head.id, case.cfd.model.name)
     rep.heading("Provenance and steps")
     rep.table(pd.DataFrame([{"step": s.step, "computed": s.computed, "seconds": round(s.seconds, 2),
                              "key": s.key[:16]} for s in steps]),

@@ -44,6 +44,8 @@ def test_no_absolute_path_of_the_case_or_the_report(report):
     assert str(tmp / "case") not in text and str(tmp / "rep") not in text
     assert "case.toml" in text  # named relative to the case
     assert '<nav class="toc">' in text and re.search(r'<h2 id="[a-z0-9-]+">', text)
+    # one comparison chart per stored coefficient, with its table (issue 19)
+    assert 'id="fig-compare_cn_alpha"' in text and "Comparison across sources" in text
     # the synthetic case has no cavity: no caption may say it compares with one
     assert "Outer pressure profiles of" in text and "with and without cavity" not in text
 

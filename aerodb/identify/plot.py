@@ -24,7 +24,7 @@ from aerodb.identify.attitude_record import AttitudeRecord  # noqa: E402
 from aerodb.identify.result import IdentificationResult  # noqa: E402
 from aerodb.stereo.attitude.plots import save_figure  # noqa: E402
 
-__all__ = ["draw_fit", "plot_fits"]
+__all__ = ["draw_fit", "draw_residuals", "plot_fits"]
 
 
 def draw_fit(ax: Axes, res: IdentificationResult, t_s: ArrayLike, alpha_deg: ArrayLike) -> None:
@@ -34,6 +34,7 @@ def draw_fit(ax: Axes, res: IdentificationResult, t_s: ArrayLike, alpha_deg: Arr
     :func:`plot_fits` and the study's report.
     """
     pfit = res.fits["planar"]
+    alpha_deg = np.asarray(alpha_deg, float)
     ax.plot(t_s, alpha_deg, ".", ms=1.5, color="0.55", label="measured α")
     tt = np.linspace(pfit.t[0], pfit.t[-1], 4000)
     epi = res.fits.get("epicyclic")
@@ -70,6 +71,33 @@ def draw_fit(ax: Axes, res: IdentificationResult, t_s: ArrayLike, alpha_deg: Arr
     ax.set_ylabel("angle of attack α = pitch θ [deg]")
     ax.grid(alpha=0.3)
     ax.legend(fontsize=7, loc="upper right")
+
+
+def draw_residuals(ax: Axes, res: IdentificationResult, t_s: ArrayLike,
+                   alpha_deg: ArrayLike) -> None:
+    """Draw the residuals α_measured − α_model [deg] of the fit over its window into ``ax``.
+
+    A good fit leaves noise without structure; a trend or a beat left over says
+    the model (Eq 12, a linear damped sine) misses part of the motion.
+    """
+    epi = res.fits.get("epicyclic")
+    pfit = res.fits["planar"]
+    t = np.asarray(t_s, float)
+    a = np.asarray(alpha_deg, float)
+    w = pfit.window
+    sel = (t >= w.t_start_s) & (t <= w.t_end_s) & np.isfinite(a)
+    if res.model == "epicyclic" and epi is not None:
+        model = np.rad2deg(epi.model(t[sel]).imag)
+    else:
+        model = np.rad2deg(pfit.model(t[sel]))
+    r = a[sel] - model
+    ax.plot(t[sel], r, ".", ms=1.2, color="0.35")
+    ax.axhline(0.0, color="C3", lw=0.8)
+    rms = float(np.sqrt(np.mean(r * r))) if r.size else float("nan")
+    ax.set_ylabel("residual [deg]")
+    ax.set_xlabel("time t [s]")
+    ax.set_title(f"residuals over the window: RMS {rms:.3g}°", fontsize=8)
+    ax.grid(alpha=0.3)
 
 
 def plot_fits(

@@ -9,7 +9,7 @@ import pandas as pd
 from aerodb.db.io.toml_tables import read_toml
 from aerodb.db.records import CoefficientRecord
 from aerodb.errors import AerodbError
-from aerodb.identify.plot import draw_fit
+from aerodb.identify.plot import draw_fit, draw_residuals
 from aerodb.report.document import Report
 from aerodb.stereo.attitude.plots import (
     plot_angular_polar,
@@ -152,7 +152,9 @@ def add_miro_sections(report: Report, case: StudyCase, miro: MiroResult) -> None
         report.figure(plot_angular_polar(tab, title=f"Angular polar, test {t.test.name}"),
                       f"polar_{name}", f"Angular polar, test {t.test.name} (paper Fig 20)")
         if t.identification.fits.get("planar") is not None:
-            fig, ax = plt.subplots(figsize=(7.0, 4.2), dpi=110, layout="constrained")
+            fig, (ax, axr) = plt.subplots(2, 1, figsize=(7.0, 5.6), dpi=110, sharex=True,
+                                          height_ratios=(3, 1), layout="constrained")
             draw_fit(ax, t.identification, tt, tab["alpha_deg"].to_numpy())
+            draw_residuals(axr, t.identification, tt, tab["alpha_deg"].to_numpy())
             report.figure(fig, f"pitch_fit_{name}", f"Pitch angle with the fitted damped sine, "
                                                     f"test {t.test.name} (paper Fig 21)")

@@ -24,12 +24,35 @@ from cfd_postproc.coefficients import SweepResult  # noqa: E402
 from cfd_postproc.surface import Profile  # noqa: E402
 
 __all__ = [
+    "CONFIGURATION_COLOURS",
+    "configuration_colour",
     "base_pressure",
     "coefficients_vs_alpha",
     "pressure_profiles",
 ]
 
 _STYLES = {"upper": "-", "lower": "--", "base": "-", "unknown": ":"}
+
+CONFIGURATION_COLOURS = {"reference": "tab:blue", "cavity": "tab:orange"}
+"""One colour per configuration in every figure of the report (the legend names it)."""
+
+_OTHER_COLOURS = ("tab:green", "tab:red", "tab:purple", "tab:brown", "tab:pink", "tab:olive",
+                  "tab:cyan", "tab:gray")
+
+
+def configuration_colour(label: str) -> str:
+    """The colour of the configuration a curve label starts with (``"cavity α=2°"`` → cavity's).
+
+    Known configurations have fixed colours (:data:`CONFIGURATION_COLOURS`); any
+    other name gets one of a fixed palette by a digest of its name, so the same
+    configuration has the same colour in every figure and every report.
+    """
+    import zlib
+
+    name = label.replace(":", " ").split()[0] if label.strip() else label
+    if name in CONFIGURATION_COLOURS:
+        return CONFIGURATION_COLOURS[name]
+    return _OTHER_COLOURS[zlib.crc32(name.encode()) % len(_OTHER_COLOURS)]
 
 
 def _fig(width: float = 7.0, height: float = 4.2) -> tuple[Figure, plt.Axes]:
@@ -63,8 +86,11 @@ def pressure_profiles(
         Restrict the x/d axis.
     """
     fig, ax = _fig()
-    colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
-    for i, (group, profs) in enumerate(curves.items()):
+    seen: dict[str, int] = {}
+    for group, profs in curves.items():
+        colour = configuration_colour(group)
+        shade = 1.0 if seen.setdefault(colour, 0) == 0 else 0.5  # a second group of a colour
+        seen[colour] += 1
         for side in ("upper", "lower"):
             mine = [p for p in profs if p.side == side]
             if not mine:
@@ -72,8 +98,8 @@ def pressure_profiles(
             x = np.concatenate([p.x for p in mine])
             pr = np.concatenate([p.absolute_pressure() for p in mine])
             order = np.argsort(x, kind="stable")
-            ax.plot(x[order] / d_m, pr[order] / p_inf, _STYLES[side], color=colours[i % 10],
-                    lw=1.3, label=f"{group}, {side}")
+            ax.plot(x[order] / d_m, pr[order] / p_inf, _STYLES[side], color=colour,
+                    alpha=shade, lw=1.3, label=f"{group}, {side}")
     if x_range_over_d is not None:
         ax.set_xlim(*x_range_over_d)
     ax.set_xlabel("x/d (from the nose) [-]")
@@ -88,7 +114,8 @@ def base_pressure(curves: Mapping[str, Profile], *, p_inf: float, d_m: float,
     """Pressure across the base, p/p∞ against the radial station r/d (Fig 13)."""
     fig, ax = _fig()
     for group, prof in curves.items():
-        ax.plot(prof.x / d_m, prof.absolute_pressure() / p_inf, ".-", ms=3, lw=1.1, label=group)
+        ax.plot(prof.x / d_m, prof.absolute_pressure() / p_inf, ".-", ms=3, lw=1.1, label=group,
+                color=configuration_colour(group))
     ax.set_xlabel("r/d (signed, + upper side) [-]")
     ax.set_ylabel("p/p∞ [-]")
     ax.set_title(title)
@@ -102,13 +129,19 @@ def coefficients_vs_alpha(sweeps: Mapping[str, SweepResult], *, moment_label: st
     for name, sw in sweeps.items():
         a_deg = np.degrees(sw.alpha_rad)
         grid = np.linspace(sw.alpha_rad.min(), sw.alpha_rad.max(), 20)
-        line = axes[0].plot(a_deg, sw.cx, "o", label=name)[0]
-        axes[1].plot(a_deg, sw.cn, "o", color=line.get_color())
-        axes[1].plot(np.degrees(grid), sw.cn_fit.intercept + sw.cn_fit.slope * grid, "-",
-                     color=line.get_color(), lw=1, label=f"CNα = {sw.cn_alpha:.3f}/rad")
-        axes[2].plot(a_deg, sw.cm, "o", color=line.get_color())
-        axes[2].plot(np.degrees(grid), sw.cm_fit.intercept + sw.cm_fit.slope * grid, "-",
-                     color=line.get_color(), lw=1, label=f"Cmα = {sw.cm_alpha:.3f}/rad")
+        colour = configuration_colour(name)
+        axes[0].plot(a_deg, sw.cx, "o", label=name, color=colour)
+        for ax, values, fit, what in ((axes[1], sw.cn, sw.cn_fit, "CNα"),
+                                      (axes[2], sw.cm, sw.cm_fit, "Cmα")):
+            ax.plot(a_deg, values, "o", color=colour)
+            line = fit.intercept + fit.slope * grid
+            ax.plot(np.degrees(grid), line, "-", color=colour, lw=1,
+                    label=f"{what} = {fit.slope:.3f}" + (
+                        f" ± {fit.slope_stderr:.2g}" if fit.slope_stderr else "") + "/rad")
+            if fit.slope_stderr:  # the slope's standard error as a band about the line
+                band = fit.slope_stderr * np.abs(grid - grid.mean())
+                ax.fill_between(np.degrees(grid), line - band, line + band, color=colour,
+                                alpha=0.15, lw=0)
     for ax, lab in zip(axes, ("CX [-]", "CN [-]", f"Cm {moment_label} [-]"), strict=True):
         ax.set_xlabel("α [deg]")
         ax.set_ylabel(lab)

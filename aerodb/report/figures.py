@@ -109,13 +109,33 @@ def pressure_profiles(
     return fig
 
 
+def _with_gaps(x: np.ndarray, y: np.ndarray, factor: float = 4.0) -> tuple[np.ndarray, ...]:
+    """x, y sorted by x with NaN where samples are ``factor`` × the median spacing apart,
+    so a line is not drawn across a region without samples (the cavity's open mouth).
+    """
+    order = np.argsort(x, kind="stable")
+    x, y = x[order], y[order]
+    if x.size < 3:
+        return x, y
+    dx = np.diff(x)
+    med = np.median(dx[dx > 0]) if (dx > 0).any() else 0.0
+    cut = np.flatnonzero(dx > factor * med) + 1 if med > 0 else np.array([], int)
+    return np.insert(x, cut, np.nan), np.insert(y, cut, np.nan)
+
+
 def base_pressure(curves: Mapping[str, Profile], *, p_inf: float, d_m: float,
                   title: str) -> Figure:
-    """Pressure across the base, p/p∞ against the radial station r/d (Fig 13)."""
+    """Pressure across the base, p/p∞ against the radial station r/d (Fig 13).
+
+    Only samples on the base disc are drawn, ``|r| ≤ d/2`` (the fins' trailing
+    edges, in the base patch of some meshes, lie outside it), and the line is
+    broken where there are no samples (the open mouth of a cavity).
+    """
     fig, ax = _fig()
     for group, prof in curves.items():
-        ax.plot(prof.x / d_m, prof.absolute_pressure() / p_inf, ".-", ms=3, lw=1.1, label=group,
-                color=configuration_colour(group))
+        on_disc = np.abs(prof.x) <= 0.5 * d_m * (1 + 1e-6)
+        x, y = _with_gaps(prof.x[on_disc] / d_m, prof.absolute_pressure()[on_disc] / p_inf)
+        ax.plot(x, y, ".-", ms=3, lw=1.1, label=group, color=configuration_colour(group))
     ax.set_xlabel("r/d (signed, + upper side) [-]")
     ax.set_ylabel("p/p∞ [-]")
     ax.set_title(title)

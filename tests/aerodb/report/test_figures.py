@@ -38,3 +38,14 @@ def test_a_configuration_keeps_its_colour_in_every_figure():
     ref = to_rgba(CONFIGURATION_COLOURS["reference"])[:3]
     assert to_rgba(base.axes[0].lines[0].get_color())[:3] == ref
     assert to_rgba(lines["reference, upper"].get_color())[:3] == ref
+
+
+def test_base_pressure_keeps_to_the_disc_and_breaks_at_the_cavity_mouth():
+    d = 0.04
+    r = np.r_[np.linspace(-0.020, -0.014, 7), np.linspace(0.014, 0.020, 7), [0.026]]  # + a fin
+    prof = Profile(r, np.full(r.size, 3e4), "base", "base", "radial")
+    fig = base_pressure({"cavity: base": prof}, p_inf=5e4, d_m=d, title="b")
+    x = fig.axes[0].lines[0].get_xdata()
+    assert np.nanmax(np.abs(x)) <= 0.5 + 1e-9  # the fin's trailing edge (r = 0.65 d) is out
+    gaps = np.flatnonzero(np.isnan(x))
+    assert len(gaps) == 1 and x[gaps[0] - 1] < 0 < x[gaps[0] + 1]  # no line across the mouth

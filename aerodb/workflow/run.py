@@ -375,6 +375,10 @@ def _write_report(case, analysis, miro, ingest, regressions, steps, timings, out
         f"commit {head.id if head else '-'}"
         + (" (new)" if ingest.created else " (unchanged inputs: no new commit)") + "."
     )
+    if analysis is not None:  # the answer first
+        from aerodb.workflow.report_summary import add_summary
+
+        add_summary(rep, analysis, case.baseline)
     if regressions:
         _check_sections(rep, regressions)
     if analysis is not None:

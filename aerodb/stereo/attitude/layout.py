@@ -56,6 +56,7 @@ from typing import Any, Literal
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from aerodb._text import decode_utf8
 from aerodb.errors import ConfigError, LayoutError, UnknownNameError
 
 __all__ = [
@@ -419,10 +420,10 @@ def read_layout(path: str | os.PathLike[str]) -> MarkerLayout:
     """Read a marker-layout TOML file (see the module docstring for the format)."""
     p = Path(path)
     try:
-        text = p.read_text(encoding="utf-8")
+        data = p.read_bytes()
     except OSError as exc:
         raise ConfigError(f"{p}: cannot read the layout: {exc.strerror}") from exc
-    return parse_layout(text, p)
+    return parse_layout(decode_utf8(data, p, what="layout file"), p)
 
 
 def _toml_str(s: str) -> str:

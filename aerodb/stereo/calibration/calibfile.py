@@ -37,6 +37,7 @@ from typing import Any
 
 import numpy as np
 
+from aerodb._text import read_utf8
 from aerodb.errors import ConfigError, InputFileError, UnknownNameError
 from aerodb.stereo.geometry.camera import Camera
 
@@ -272,10 +273,7 @@ def load_calibration(path: str | os.PathLike[str]) -> Calibration:
         A key is missing or ill-typed.
     """
     p = Path(path)
-    try:
-        text = p.read_text(encoding="utf-8")
-    except OSError as exc:
-        raise InputFileError(p, f"cannot read calibration file: {exc.strerror}") from exc
+    text = read_utf8(p, what="calibration file")
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -51,6 +51,7 @@ from typing import Any
 import numpy as np
 from numpy.typing import NDArray
 
+from aerodb._text import decode_utf8
 from aerodb.errors import ConfigError, InputFileError, UnknownNameError
 
 __all__ = [
@@ -273,9 +274,10 @@ def _read_toml(path: str | os.PathLike[str], what: str) -> dict[str, Any]:
         raw = p.read_bytes()
     except OSError as exc:
         raise InputFileError(p, f"cannot read {what} file: {exc.strerror}") from exc
+    text = decode_utf8(raw, p, what=f"{what} file")
     try:
-        return tomllib.loads(raw.decode("utf-8"))
-    except (tomllib.TOMLDecodeError, UnicodeDecodeError) as exc:
+        return tomllib.loads(text)
+    except tomllib.TOMLDecodeError as exc:
         line = None
         text = str(exc)
         if "line " in text:

@@ -59,6 +59,7 @@ from xml.sax.saxutils import escape
 import numpy as np
 from numpy.typing import ArrayLike, NDArray
 
+from aerodb._text import decode_utf8
 from aerodb.errors import (
     ArgumentError,
     RecordingError,
@@ -182,11 +183,16 @@ class _Fields:
         if key not in self.values:
             if default is not None:
                 return default
-            present = ", ".join(list(self.values)[:8]) or "none"
+            # the fields found are named only for a file that is a Photron header: the
+            # contents of another file (a path gone astray) are never quoted
+            if set(self.values) & _REQUIRED_FIELDS:
+                present = ", ".join(list(self.values)[:8])
+                found = f"fields found: {present}{', ...' if len(self.values) > 8 else ''}"
+            else:
+                found = f"no Photron field among its {len(self.values)} 'Key : Value' lines"
             raise RecordingHeaderError(
                 self.source,
-                f"required field {key!r} is missing (fields found: {present}"
-                f"{', ...' if len(self.values) > 8 else ''})",
+                f"required field {key!r} is missing ({found})",
                 hint=f"expected a Photron {self.kind} header with frame size, count, "
                 "bit depth and record rate",
             )
@@ -212,6 +218,14 @@ class _Fields:
         if not np.isfinite(out):
             raise self.error(key, f"expected a finite number, got {value!r}")
         return out
+
+
+_REQUIRED_FIELDS = frozenset({
+    "Image Width", "Image Height", "Total Frame", "Color Bit", "Record Rate(fps)",
+    "imageDataInfo/resolution/width", "imageDataInfo/resolution/height",
+    "frameInfo/totalFrame", "imageDataInfo/colorInfo/bit", "recordInfo/recordRate",
+})
+"""The fields every header has (.cih and .cihx): a file with none of them is not a header."""
 
 
 def _build_header(
@@ -333,10 +347,10 @@ def parse_cih(text: str, source: str | os.PathLike[str] | None = None) -> Photro
             section = None if not f.values else title
             continue
         key, sep, value = line.partition(":")
-        if not sep:
+        if not sep:  # the line is not quoted: the file may be anything
             raise RecordingHeaderError(
                 src,
-                f"expected 'Key : Value', got {raw!r}",
+                f"expected 'Key : Value', got a line without ':' ({len(raw)} characters)",
                 line=lineno,
                 hint="is this a Photron .cih header?",
             )
@@ -390,6 +404,31 @@ def _cihx_xml(data: bytes, src: str | None) -> tuple[bytes, int]:
     return data[start : end + 6], start
 
 
+_XML_DECL = re.compile(rb"""\A\s*<\?xml[^>]*?\bencoding\s*=\s*(["'])(.*?)\1""", re.S)
+_UTF8_NAMES = {"utf-8", "utf8", "us-ascii", "ascii"}
+
+
+def _check_xml_encoding(xml: bytes, offset: int, src: str | None) -> None:
+    """The XML document of a ``.cihx`` must be UTF-8, as its declaration must say.
+
+    A damaged declaration (an encoding that does not exist, or another one) and
+    bytes that are not UTF-8 are :class:`RecordingHeaderError` s naming the
+    declaration or the byte offset in the file, never a LookupError or a
+    UnicodeDecodeError from the XML parser.
+    """
+    m = _XML_DECL.match(xml)
+    if m is not None:
+        name = m.group(2).decode("ascii", errors="backslashreplace")
+        if name.strip().lower() not in _UTF8_NAMES:
+            raise RecordingHeaderError(
+                src,
+                f"the XML declaration names the encoding {name!r}, expected 'UTF-8'",
+                hint="a damaged .cihx header: write encoding='UTF-8' in its first line, "
+                "or re-export it from PFV",
+            )
+    decode_utf8(xml, src, what="the .cihx XML header", error=RecordingHeaderError, offset=offset)
+
+
 def _flatten(elem: ET.Element, prefix: str, f: _Fields) -> None:
     counts: dict[str, int] = {}
     for child in elem:
@@ -431,8 +470,15 @@ def parse_cihx(data: bytes, source: str | os.PathLike[str] | None = None) -> Pho
     """
     src = None if source is None else str(source)
     xml, offset = _cihx_xml(data, src)
+    _check_xml_encoding(xml, offset, src)
     try:
         root = ET.fromstring(xml)
+    except (LookupError, ValueError) as exc:  # an encoding expat does not know
+        raise RecordingHeaderError(
+            src,
+            f"the XML header cannot be decoded: {exc}",
+            hint="a .cihx is UTF-8 (encoding='UTF-8'); re-export it from PFV",
+        ) from None
     except ET.ParseError as exc:
         line = data[:offset].count(b"\n") + exc.position[0]
         raise RecordingHeaderError(

@@ -56,16 +56,30 @@ refuses any top-level key it does not know:
 
 ``[report]``
     ``baseline = "reference"`` (the configuration the differences are relative to).
+
+Paths
+-----
+Every path of the case (``[[cfd.runs]]`` exports, the tests' calibration, layout
+and recordings, the ``[regression]`` tables) is relative to the case folder and
+must stay inside it: ``../../shared/run1`` or an absolute path elsewhere is
+refused, naming the key and the path as written, before anything is read (a
+path that climbs with ``..`` must also resolve inside; a symbolic link the
+folder holds is the folder's choice and is followed).  A case whose data
+really live elsewhere says so with the top-level key ``allow_outside = true``.
+Errors about a file that turns out not to be of its format never quote its
+contents.
 """
 
 from __future__ import annotations
 
+import os
 import tomllib
 from collections.abc import Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from aerodb._text import decode_utf8
 from aerodb.db.io.toml_tables import read_toml
 from aerodb.db.regress import CHECK_KINDS, ReferencePoint, check_kind, check_reference_points
 from aerodb.errors import AerodbError, ConfigError
@@ -76,7 +90,8 @@ from cfd_postproc.flow import FreeStream
 
 __all__ = ["MiroTest", "StudyCase", "load_study_case"]
 
-TOP_KEYS = {"name", "title", "model", "flow", "cfd", "miro", "regression", "report"}
+TOP_KEYS = {"name", "title", "model", "flow", "cfd", "miro", "regression", "report",
+            "allow_outside"}
 MIRO_KEYS = {"flow", "model", "tests", "variant"}
 TEST_KEYS = {"name", "markers", "calibration", "layout", "cam1", "cam2", "frames", "t_start_s",
              "t_end_s", "model", "synthetic", "notes", "tare"}
@@ -147,13 +162,57 @@ def _err(where: str, msg: str) -> ConfigError:
     return ConfigError(f"{where}: {msg}")
 
 
-def _file(base: Path, value: Any, where: str, key: str) -> Path:
+def _inside(base: Path, p: Path, value: Any, where: str, key: str, allow_outside: bool) -> None:
+    """Refuse a path ``value`` of the case outside its folder ``base`` (unless allowed).
+
+    ``p`` is the path resolved.  The path as written must stay inside the folder
+    (``..`` taken lexically); one that climbs with ``..`` must also resolve inside
+    it.  A symbolic link in the folder is the folder's own choice (the bundled
+    checks link the CFD exports of another case) and is followed.
+    """
+    if allow_outside:
+        return
+    written = Path(os.path.normpath(base / str(value)))
+    climbs = ".." in Path(str(value)).parts
+    if written.is_relative_to(base) and (not climbs or p.is_relative_to(base)):
+        return
+    raise _err(
+        where,
+        f"{key} = {str(value)!r} resolves outside the case folder {base}; paths of a "
+        "case are relative to its folder (set allow_outside = true at the top of "
+        "case.toml if the data really live elsewhere)",
+    )
+
+
+def _file(base: Path, value: Any, where: str, key: str, allow_outside: bool = False) -> Path:
     if not isinstance(value, str) or not value:
         raise _err(where, f"key {key!r} must be a path string, got {value!r}")
     p = (base / value).resolve()
+    _inside(base, p, value, where, key, allow_outside)
     if not p.exists():
         raise _err(where, f"{key} = {value!r}: no such file or folder ({p})")
     return p
+
+
+_RUN_PATHS = ("surface", "profiles", "forces", "force_coeffs")
+
+
+def _check_cfd_paths(data: Mapping[str, Any], p: Path, allow_outside: bool) -> None:
+    """The ``[[cfd.runs]]`` export paths inside the case folder, before any is read."""
+    cfd = data.get("cfd", [])
+    if not isinstance(cfd, list):
+        return  # parse_case names the error
+    for i, conf in enumerate(cfd):
+        runs = conf.get("runs", []) if isinstance(conf, Mapping) else []
+        for j, run in enumerate(runs if isinstance(runs, list) else []):
+            if not isinstance(run, Mapping):
+                continue
+            where = f"{p} [[cfd]][{i}] runs[{j}]"
+            for key in _RUN_PATHS:
+                values = run.get(key)
+                for v in values if isinstance(values, list) else [values]:
+                    if isinstance(v, str) and v:
+                        _inside(p.parent, (p.parent / v).resolve(), v, where, key, allow_outside)
 
 
 def _frame_range(data: Mapping[str, Any], key: str, where: str,
@@ -170,7 +229,9 @@ def _frame_range(data: Mapping[str, Any], key: str, where: str,
     return (value[0], value[1])
 
 
-def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTest:
+def _miro_test(
+    data: Any, where: str, base: Path, default_model: str, allow_outside: bool = False
+) -> MiroTest:
     if not isinstance(data, Mapping):
         raise _err(where, "expected a table")
     unknown = sorted(set(data) - TEST_KEYS)
@@ -216,11 +277,12 @@ def _miro_test(data: Any, where: str, base: Path, default_model: str) -> MiroTes
     return MiroTest(
         name=data["name"],
         markers=markers,
-        calibration=_file(base, data["calibration"], where, "calibration")
+        calibration=_file(base, data["calibration"], where, "calibration", allow_outside)
         if "calibration" in data else None,
-        layout=_file(base, data["layout"], where, "layout") if "layout" in data else None,
-        cam1=_file(base, data["cam1"], where, "cam1") if "cam1" in data else None,
-        cam2=_file(base, data["cam2"], where, "cam2") if "cam2" in data else None,
+        layout=_file(base, data["layout"], where, "layout", allow_outside)
+        if "layout" in data else None,
+        cam1=_file(base, data["cam1"], where, "cam1", allow_outside) if "cam1" in data else None,
+        cam2=_file(base, data["cam2"], where, "cam2", allow_outside) if "cam2" in data else None,
         frames=frames,
         t_start_s=times["t_start_s"],
         t_end_s=times["t_end_s"],
@@ -238,6 +300,8 @@ def load_study_case(path: str | Path) -> StudyCase:
     ConfigError
         A missing, unknown or ill-typed key, or a missing file; the message
         names the file, the table and the key.
+    InputFileError
+        A case file that is not UTF-8 (the byte offset named).
     """
     p = Path(path)
     if p.is_dir():
@@ -246,18 +310,26 @@ def load_study_case(path: str | Path) -> StudyCase:
         raise ConfigError(f"{p}: no such case file")
     p = p.resolve()
     try:
-        data = tomllib.loads(p.read_text(encoding="utf-8"))
+        raw = p.read_bytes()
+    except OSError as exc:
+        raise ConfigError(f"{p}: cannot read the case file: {exc.strerror}") from exc
+    try:
+        data = tomllib.loads(decode_utf8(raw, p, what="case file"))
     except tomllib.TOMLDecodeError as exc:
         raise ConfigError(f"{p}: not valid TOML: {exc}") from exc
     unknown = sorted(set(data) - TOP_KEYS)
     if unknown:
         raise ConfigError(f"{p}: unknown top-level key(s) {', '.join(unknown)}; allowed: "
                           f"{', '.join(sorted(TOP_KEYS))}")
+    allow_outside = data.get("allow_outside", False)
+    if not isinstance(allow_outside, bool):
+        raise ConfigError(f"{p}: allow_outside must be true or false, got {allow_outside!r}")
+    base = p.parent
+    _check_cfd_paths(data, p, allow_outside)
     try:
-        cfd = parse_case(data, path=p)
+        cfd = parse_case({k: v for k, v in data.items() if k != "allow_outside"}, path=p)
     except CaseFileError as exc:
         raise ConfigError(str(exc)) from exc
-    base = p.parent
     miro = data.get("miro", {})
     where = f"{p} [miro]"
     if not isinstance(miro, Mapping):
@@ -271,14 +343,15 @@ def load_study_case(path: str | Path) -> StudyCase:
     tests_data = miro.get("tests", [])
     if not isinstance(tests_data, list):
         raise _err(where, "'tests' must be an array of tables ([[miro.tests]])")
-    tests = tuple(_miro_test(t, f"{where} tests[{i}]", base, default_model)
+    tests = tuple(_miro_test(t, f"{where} tests[{i}]", base, default_model, allow_outside)
                   for i, t in enumerate(tests_data))
     names = [t.name for t in tests]
     if len(set(names)) != len(names):
         raise _err(where, f"duplicate test names {names}")
     if tests and cfd.model.iy_kg_m2 is None:
         raise ConfigError(f"{p} [model]: missing key 'iy_kg_m2' (needed to reduce MiRo tests)")
-    references, kinds = _references(data.get("regression", {}), f"{p} [regression]", base)
+    references, kinds = _references(data.get("regression", {}), f"{p} [regression]", base,
+                                    allow_outside)
     points = reference_point(cfd, f"{p} [model]")
     transfers = {}
     for ref_path in references:
@@ -308,7 +381,9 @@ def load_study_case(path: str | Path) -> StudyCase:
                      transfers)
 
 
-def _references(reg: Any, where: str, base: Path) -> tuple[tuple[Path, ...], dict[Path, str]]:
+def _references(
+    reg: Any, where: str, base: Path, allow_outside: bool = False
+) -> tuple[tuple[Path, ...], dict[Path, str]]:
     """The ``[regression]`` lists: the tables in order and each one's kind of check."""
     keys = {"references", *CHECK_KINDS}
     if not isinstance(reg, Mapping) or sorted(set(reg) - keys):
@@ -320,7 +395,7 @@ def _references(reg: Any, where: str, base: Path) -> tuple[tuple[Path, ...], dic
         if not isinstance(files, list):
             raise _err(where, f"{key!r} must be a list of files")
         for f in files:
-            path = _file(base, f, where, key)
+            path = _file(base, f, where, key, allow_outside)
             if path in kinds:
                 raise _err(where, f"{f!r} is listed twice ({kinds[path]} and {key})")
             if key == "references":

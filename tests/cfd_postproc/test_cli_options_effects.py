@@ -263,3 +263,35 @@ def test_profiles_cavity_patches_are_inner_walls(synthetic_case):
         assert inner[k] == pytest.approx(full[k] - 2 * full["parts"]["body"][k], rel=1e-9,
                                          abs=1e-12)
     assert abs(full["parts"]["body"]["CN"]) > 0.01  # the flip is visible
+
+
+def test_profiles_patches_cuts_only_those_patches(synthetic_case):
+    """--patches nose,base: the profiles are of those patches only (the body is not cut)."""
+    full = _profiles(synthetic_case / "aoa2.vtk")
+    some = _profiles(synthetic_case / "aoa2.vtk", "--patches", "nose,base")
+    assert set(full["label"]) == {"nose", "body", "base"}
+    assert set(some["label"]) == {"nose", "base"}
+    nose = full[full.label == "nose"].reset_index(drop=True)
+    np.testing.assert_allclose(some[some.label == "nose"]["p_pa"].to_numpy(), nose["p_pa"])
+
+
+def test_profiles_p_ref_is_the_pressure_subtracted(synthetic_case):
+    """--p-ref p∞ − Δp: a uniform Δp on a body of revolution has no normal force and no
+    pitching moment, so the profile method's CN and Cm stay; its base disc (facing aft, about
+    the base's area S) gains the axial coefficient −Δp·A/(q S), A/S in (0.95, 1]; the surface
+    integration beside it, of the closed body, does not move at all."""
+    path = synthetic_case / "aoa2.vtk"
+    at_inf = _profile_method(path)  # default: p_ref = p∞
+    dp = 0.1 * FS.p
+    shifted = _profile_method(path, "--p-ref", repr(FS.p - dp))
+    assert at_inf["p_ref_pa"] == pytest.approx(FS.p)
+    assert shifted["p_ref_pa"] == pytest.approx(FS.p - dp)
+    a, b = at_inf["profile_method"], shifted["profile_method"]
+    assert (b["CN"], b["Cm"]) == pytest.approx((a["CN"], a["Cm"]), rel=1e-9, abs=1e-12)
+    base_key = next(k for k in a["parts"] if "disc" in k)
+    ratio = (b["parts"][base_key]["CX"] - a["parts"][base_key]["CX"]) / (-dp / FS.q)
+    assert 0.95 < ratio <= 1.0 + 1e-9
+    rows_a = {r["patch"]: r for r in at_inf["comparison"]}
+    rows_b = {r["patch"]: r for r in shifted["comparison"]}
+    for k in ("CX_surface", "CN_surface", "Cm_surface"):
+        assert rows_b["total"][k] == pytest.approx(rows_a["total"][k], rel=1e-6, abs=1e-9)

@@ -228,3 +228,45 @@ def test_ingest_facility_is_stored_with_identification_results(db_url, tmp_path)
                               "-m", "tests"])
     assert res.exit_code == 0, res.output
     assert set(query(str(other))["facility"]) == {"MiRo rig"}
+
+
+def test_query_filters_keep_only_the_matching_values(filled):
+    run, _ = filled
+
+    def labels(opts):
+        doc = json.loads(run("query", "--json", *opts).output)
+        return {_label(r["value"], SHIFT) for r in doc["records"]}
+
+    assert labels([]) == set(ROWS)
+    _check_filters(labels)
+
+
+TABLE1 = Path(__file__).resolve().parents[3] / "cases/drev_isl_m2/reference/table1.toml"
+
+
+def test_json_of_ingest_tag_export_and_revert_describe_what_was_done(db_url, tmp_path):
+    """The --json documents of the writing commands: counts read off the ingested file
+    (one [[value]] table per value), the commit each acted on, the file written."""
+    n = sum(1 for line in TABLE1.read_text().splitlines() if line.strip() == "[[value]]")
+    runner = CliRunner()
+
+    def run(*args):
+        res = runner.invoke(cli, ["--db", db_url, *args])
+        assert res.exit_code == 0, (args, res.output)
+        return json.loads(res.output)
+
+    run("init", "--json")
+    ing = run("ingest", str(TABLE1), "-m", "Table 1", "--json")
+    assert (ing["n_records"], ing["n_added"], ing["n_changed"]) == (n, n, 0)
+    commit = ing["commit"]["id"]
+    assert ing["head"] == commit and ing["commit"]["message"] == "Table 1"
+    tag = run("tag", "paper", "-m", "as printed", "--json")
+    assert (tag["name"], tag["commit_id"], tag["message"]) == ("paper", commit, "as printed")
+    out = tmp_path / "t1.csv"
+    exp = run("export", "--format", "csv", "--out", str(out), "--json")
+    assert (exp["values"], exp["commit"], exp["format"]) == (n, commit, "csv")
+    assert len(_csv_values(out)) == n
+    rev = run("revert", commit, "-m", "undo", "--json")
+    assert (rev["reverts_id"], rev["n_removed"], rev["n_added"], rev["kind"]) == (
+        commit, n, 0, "revert")
+    assert rev["parent_id"] == commit

@@ -12,7 +12,9 @@ Cmq + Cmα̇ from its decay (Eq 13).  Modules, one per step:
 * :mod:`.epicyclic`: the two-arm fit of ξ = β + iα for non-planar motion;
 * :mod:`.uncertainty`: coloured-residual covariance, block bootstrap;
 * :mod:`.reduction`: one test, fit to coefficients with provenance;
-* :mod:`.multi`: pooled estimate, joint fit, Table 2;
+* :mod:`.budget`: the uncertainty budget of Cmα and Cmq from the physical
+  inputs (GUM linear and Monte Carlo);
+* :mod:`.multi`: pooled estimate, pooled budget, joint fit, Table 2;
 * :mod:`.plot`, :mod:`.cli`: the figure and ``aerodb identify``.
 
 Example
@@ -29,7 +31,14 @@ from __future__ import annotations
 
 from aerodb.identify.attitude_io import attitude_record, read_attitude_record
 from aerodb.identify.attitude_record import AttitudeRecord
-from aerodb.identify.case_io import case_flow, read_miro_case
+from aerodb.identify.budget import (
+    Budget,
+    CoefficientBudget,
+    InputUncertainty,
+    UncertaintyInputs,
+    uncertainty_budget,
+)
+from aerodb.identify.case_io import case_flow, read_miro_case, read_miro_uncertainty
 from aerodb.identify.coefficients import (
     CM_Q_MEANING,
     NORMALISATION,
@@ -40,23 +49,35 @@ from aerodb.identify.coefficients import (
     cm_q_from_a,
 )
 from aerodb.identify.epicyclic import EpicyclicFit, fit_epicyclic
-from aerodb.identify.multi import joint_fit, pool, table2
+from aerodb.identify.multi import joint_fit, pool, pool_budget, table2
 from aerodb.identify.planar import PlanarFit, fit_planar
 from aerodb.identify.reduction import identify
-from aerodb.identify.result import Estimate, IdentificationResult, JointResult, Pooled, Provenance
+from aerodb.identify.result import (
+    Estimate,
+    IdentificationResult,
+    JointResult,
+    Pooled,
+    PooledBudget,
+    Provenance,
+)
 
 __all__ = [
     "CM_Q_MEANING",
     "NORMALISATION",
     "AttitudeRecord",
+    "Budget",
+    "CoefficientBudget",
     "EpicyclicFit",
     "Estimate",
     "IdentificationResult",
+    "InputUncertainty",
     "JointResult",
     "ModelReference",
     "PlanarFit",
     "Pooled",
+    "PooledBudget",
     "Provenance",
+    "UncertaintyInputs",
     "a_from_cm_q",
     "b_from_cm_alpha",
     "cm_alpha_from_b",
@@ -66,9 +87,12 @@ __all__ = [
     "identify",
     "joint_fit",
     "pool",
+    "pool_budget",
     "attitude_record",
     "read_attitude_record",
     "case_flow",
     "read_miro_case",
+    "read_miro_uncertainty",
     "table2",
+    "uncertainty_budget",
 ]

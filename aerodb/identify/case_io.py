@@ -6,6 +6,21 @@ are read: ``[miro] flow`` when the case has it (the free stream the MiRo
 tests are reduced with, which may differ from the CFD's; see
 :mod:`aerodb.workflow.studycase`), else ``[flow]``.  The rest of the case file
 belongs to the workflow and is not validated here.
+
+:func:`read_miro_uncertainty` reads the optional ``[miro.uncertainty]`` table:
+the standard uncertainties of the physical inputs for the budget of
+:mod:`.budget`, e.g.::
+
+    [miro.uncertainty]
+    iy_kg_m2 = { u = 2e-5, type = "B", note = "pendulum, calibrated mass" }
+    p_pa = { u = 500.0, type = "B" }
+    mach = 0.01                                   # a bare number: u, Type B
+    frame_rate_hz = { value = 20000.0, u = 0.2 }  # value: default the record's
+    cg_offset_m = { u = 5e-4 }                    # value: default 0
+    cn_alpha_per_rad = { value = 8.0, u = 0.5 }   # needed with cg_offset_m
+
+(The workflow's case loader, :mod:`aerodb.workflow.studycase`, does not yet
+accept this key: it is read by ``aerodb identify --case`` only.)
 """
 
 from __future__ import annotations
@@ -17,11 +32,12 @@ from pathlib import Path
 from typing import Any
 
 from aerodb.errors import ConfigError
+from aerodb.identify.budget import UncertaintyInputs
 from aerodb.identify.coefficients import ModelReference
 from cfd_postproc.errors import CaseFileError
 from cfd_postproc.flow import FreeStream
 
-__all__ = ["case_flow", "read_miro_case"]
+__all__ = ["case_flow", "read_miro_case", "read_miro_uncertainty"]
 
 
 def case_flow(doc: Mapping[str, Any], where: str) -> FreeStream:
@@ -61,6 +77,36 @@ def case_flow(doc: Mapping[str, Any], where: str) -> FreeStream:
         raise ConfigError(str(exc)) from exc
 
 
+def _load(path: Path) -> dict[str, Any]:
+    try:
+        with open(path, "rb") as fh:
+            return tomllib.load(fh)
+    except FileNotFoundError as exc:
+        msg = f"{path}: no such case file"
+        raise ConfigError(msg) from exc
+    except tomllib.TOMLDecodeError as exc:
+        msg = f"{path}: not valid TOML: {exc}"
+        raise ConfigError(msg) from exc
+
+
+def read_miro_uncertainty(path: str | PathLike[str]) -> UncertaintyInputs:
+    """The ``[miro.uncertainty]`` table of a case file (empty when it has none).
+
+    Raises
+    ------
+    ConfigError
+        Missing file, TOML syntax error, or a table that
+        :meth:`UncertaintyInputs.from_mapping` refuses; the message names the
+        file, the table and the key.
+    """
+    path = Path(path)
+    doc = _load(path)
+    miro = doc.get("miro")
+    if not isinstance(miro, Mapping) or "uncertainty" not in miro:
+        return UncertaintyInputs()
+    return UncertaintyInputs.from_mapping(miro["uncertainty"], where=f"{path} [miro.uncertainty]")
+
+
 def read_miro_case(path: str | PathLike[str]) -> tuple[FreeStream, ModelReference]:
     """Free stream and model reference values of a case file.
 
@@ -71,15 +117,7 @@ def read_miro_case(path: str | PathLike[str]) -> tuple[FreeStream, ModelReferenc
         key, or a value of the wrong type; the message names the file and key.
     """
     path = Path(path)
-    try:
-        with open(path, "rb") as fh:
-            doc = tomllib.load(fh)
-    except FileNotFoundError as exc:
-        msg = f"{path}: no such case file"
-        raise ConfigError(msg) from exc
-    except tomllib.TOMLDecodeError as exc:
-        msg = f"{path}: not valid TOML: {exc}"
-        raise ConfigError(msg) from exc
+    doc = _load(path)
     if not isinstance(doc.get("model"), dict):
         msg = f"{path}: missing table [model]"
         raise ConfigError(msg)

@@ -10,6 +10,9 @@
   is weighted by the inverse of its own residual variance and keeps its own
   flow and model reference; the covariance is the sandwich of the per-test
   coloured-residual brackets.
+* :func:`pool_budget`: the pooled value of Cmα and Cmq with the full
+  uncertainty budget (:mod:`.budget`): statistical parts by their weights,
+  the systematic part once, and the consistency of the tests (χ², Birge ratio).
 * :func:`table2`: per test, pooled and joint in one DataFrame, the shape of
   the paper's Table 2.
 """
@@ -22,16 +25,25 @@ import numpy as np
 import pandas as pd
 from numpy.typing import NDArray
 from scipy.optimize import least_squares
+from scipy.stats import chi2 as chi2_dist
 from scipy.stats import t as student_t
 
 from aerodb.errors import FitConvergenceError, IdentificationError
+from aerodb.identify.budget import COVERAGE_FACTOR
 from aerodb.identify.coefficients import cm_alpha_scale, cm_q_scale
 from aerodb.identify.planar import damped_sine, damped_sine_jacobian
 from aerodb.identify.reduction import derived_estimates
-from aerodb.identify.result import QUANTITIES, Estimate, IdentificationResult, JointResult, Pooled
+from aerodb.identify.result import (
+    QUANTITIES,
+    Estimate,
+    IdentificationResult,
+    JointResult,
+    Pooled,
+    PooledBudget,
+)
 from aerodb.identify.uncertainty import coloured_bracket
 
-__all__ = ["joint_fit", "pool", "table2"]
+__all__ = ["joint_fit", "pool", "pool_budget", "table2"]
 
 
 def pool(results: Sequence[IdentificationResult]) -> dict[str, Pooled]:
@@ -71,6 +83,111 @@ def pool(results: Sequence[IdentificationResult]) -> dict[str, Pooled]:
         se = scatter / np.sqrt(n)
         half = float(student_t.ppf(0.975, n - 1)) * se
         out[q] = Pooled(mean, se, (mean - half, mean + half), scatter, within, n)
+    return out
+
+
+def pool_budget(
+    results: Sequence[IdentificationResult], *, alpha: float = 0.05
+) -> dict[str, PooledBudget]:
+    """Pool Cmα and Cmq over tests that carry an uncertainty budget.
+
+    The tests share one set of physical inputs (one case): their systematic
+    errors are the same and do not average out, so each input's contribution
+    enters once, as the weighted sum of the tests' contributions cᵢⱼ·uⱼ (full
+    correlation); the statistical parts (the fits) are independent and are
+    pooled by inverse-variance weights wᵢ = 1/u_stat,ᵢ².  The consistency test
+    compares the scatter of the tests with their statistical parts only:
+    χ² = Σwᵢ(xᵢ − x̄)² on n − 1 degrees of freedom, Birge ratio √(χ²/(n − 1)).
+
+    Parameters
+    ----------
+    results : sequence of IdentificationResult
+        Each with a ``budget``.
+    alpha : float
+        Significance level of the verdict ``consistent`` (p-value ≥ alpha).
+
+    Raises
+    ------
+    IdentificationError
+        No results, a result without a budget, or a zero statistical part.
+    """
+    if not results:
+        msg = "no test results to pool"
+        raise IdentificationError(msg)
+    missing = [r.label for r in results if r.budget is None]
+    if missing:
+        msg = f"no uncertainty budget for {', '.join(missing)}: give the inputs' uncertainties"
+        raise IdentificationError(msg)
+    out = {}
+    n = len(results)
+    for q in ("cm_alpha", "cm_q"):
+        cb = [r.budget[q] for r in results]
+        x = np.array([c.value for c in cb])
+        u_stat = np.array([c.u_statistical for c in cb])
+        if np.any(~(u_stat > 0)):
+            bad = [r.label for r, u in zip(results, u_stat, strict=True) if not u > 0]
+            msg = f"{q}: zero statistical uncertainty for {', '.join(bad)}; cannot weight"
+            raise IdentificationError(msg)
+        w = 1.0 / u_stat**2
+        wn = w / w.sum()
+        mean = float(wn @ x)
+        us = float(1.0 / np.sqrt(w.sum()))
+        keys: list[str] = []
+        for r in results:
+            for key, row in r.budget.table.iterrows():
+                if row["part"] == "systematic" and key not in keys:
+                    keys.append(key)
+        contrib = {}
+        for key in keys:
+            c = [
+                float(r.budget.table.loc[key, f"contribution_{q}"])
+                if key in r.budget.table.index
+                else 0.0
+                for r in results
+            ]
+            contrib[key] = float(wn @ np.array(c))
+        usys = float(np.sqrt(sum(v * v for v in contrib.values())))
+        u = float(np.hypot(us, usys))
+        notes = []
+        if n > 1:
+            chi2 = float(w @ (x - mean) ** 2)
+            dof = n - 1
+            p = float(chi2_dist.sf(chi2, dof))
+            rb = float(np.sqrt(chi2 / dof))
+            consistent: bool | None = bool(p >= alpha)
+            if not consistent:
+                notes.append(
+                    f"the tests do not agree within their statistical uncertainties "
+                    f"(χ² = {chi2:.3g} on {dof}, p = {p:.2g}, Birge ratio {rb:.3g}): "
+                    "an effect the fits do not model varies between them"
+                )
+        else:
+            chi2, dof, p, rb, consistent = 0.0, 0, float("nan"), float("nan"), None
+        if any(c.flagged for c in cb):
+            notes.append(
+                "a test's budget used Monte Carlo (linear and MC differ by > 10 %); "
+                "the pooled parts are linear"
+            )
+        u_birge = float(np.hypot(us * max(1.0, rb if np.isfinite(rb) else 1.0), usys))
+        out[q] = PooledBudget(
+            quantity=q,
+            value=mean,
+            u_statistical=us,
+            u_systematic=usys,
+            u=u,
+            expanded=COVERAGE_FACTOR * u,
+            k=COVERAGE_FACTOR,
+            chi2=chi2,
+            dof=dof,
+            p_value=p,
+            birge_ratio=rb,
+            consistent=consistent,
+            u_birge=u_birge,
+            labels=[r.label for r in results],
+            weights=[float(v) for v in wn],
+            contributions=contrib,
+            notes=notes,
+        )
     return out
 
 

@@ -5,7 +5,8 @@ The reported intervals (``sigma``, ``ci95``) come from the covariance
 corrected for coloured residuals, propagated to first order; the block
 bootstrap's percentile interval is given beside them (``ci95_bootstrap``).
 Both are statistical: conditional on the flow and the model reference values
-(Iy, d, S), whose own errors are not included (see the README).
+(Iy, d, S).  Given their uncertainties (``uncertainty=``), the result also
+carries the full budget of :mod:`.budget` (``IdentificationResult.budget``).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from numpy.typing import NDArray
 from aerodb import __version__
 from aerodb.errors import AerodbError, IdentificationError
 from aerodb.identify.attitude_record import AttitudeRecord
+from aerodb.identify.budget import Budget, UncertaintyInputs, uncertainty_budget
 from aerodb.identify.coefficients import (
     CM_Q_MEANING,
     NORMALISATION,
@@ -30,7 +32,7 @@ from aerodb.identify.planar import PlanarFit, fit_planar
 from aerodb.identify.result import Estimate, IdentificationResult, Provenance
 from cfd_postproc.flow import FreeStream
 
-__all__ = ["MODELS", "derived_estimates", "identify"]
+__all__ = ["MODELS", "ab_covariance", "derived_estimates", "identify", "nominal_frame_rate"]
 
 MODELS = ("planar", "epicyclic")
 
@@ -127,6 +129,30 @@ def _epicyclic_estimates(
     return derived_estimates(grads, fit.cov, fit.cov_white)
 
 
+def ab_covariance(fit: PlanarFit | EpicyclicFit) -> tuple[float, float, NDArray]:
+    """A [1/s], B [rad/s] and their 2×2 covariance (order A, B) of a fit.
+
+    The coloured-residual covariance: for the planar fit its (A, B) block; for
+    the epicyclic fit propagated to first order from (λ1, ω1, λ2, ω2), with
+    A = (λ1 + λ2)/2 and B = √(−ω1ω2) (the gradients of :func:`_epicyclic_estimates`).
+    """
+    if isinstance(fit, PlanarFit):
+        return fit.a_per_s, fit.b_rad_per_s, np.array(fit.cov[:2, :2], float)
+    w1, w2 = fit.theta[1], fit.theta[3]
+    b = fit.b_rad_per_s
+    g = np.zeros((2, fit.theta.size))
+    g[0, :4] = (0.5, 0.0, 0.5, 0.0)
+    g[1, :4] = (0.0, -w2 / (2 * b), 0.0, -w1 / (2 * b))
+    return fit.a_per_s, b, g @ fit.cov @ g.T
+
+
+def nominal_frame_rate(t_s: NDArray) -> float:
+    """Nominal frame rate of a record [Hz]: 1 / the median time step."""
+    dt = np.diff(np.asarray(t_s, float))
+    dt = dt[np.isfinite(dt) & (dt > 0)]
+    return float(1.0 / np.median(dt)) if dt.size else float("nan")
+
+
 def _planarity(epi: EpicyclicFit) -> dict[str, Any]:
     sd = np.sqrt(np.diag(epi.cov))
     arms = []
@@ -166,6 +192,8 @@ def identify(
     seed: int = 0,
     cov_method: str = "ar",
     label: str | None = None,
+    uncertainty: UncertaintyInputs | None = None,
+    n_draws: int = 2000,
 ) -> IdentificationResult:
     """Identify Cmα and Cmq (+Cmα̇) of one test.
 
@@ -197,6 +225,14 @@ def identify(
         Coloured-residual correction.
     label : str, optional
         Name of the test; default the file's stem.
+    uncertainty : UncertaintyInputs, optional
+        Standard uncertainties of the physical inputs; with them the result
+        carries the budget of :func:`~.budget.uncertainty_budget` (linear and
+        a Monte Carlo of ``n_draws`` draws, seeded by ``seed``; the frame rate's
+        value is the record's, 1/median Δt, unless given).  The identified
+        estimates are the same with or without.
+    n_draws : int
+        Monte Carlo draws of the budget.
 
     Returns
     -------
@@ -317,6 +353,21 @@ def identify(
         software=f"aerodb {__version__}",
         source_metadata=record.metadata,
     )
+    budget: Budget | None = None
+    if uncertainty is not None:
+        a_b = ab_covariance(pfit if model == "planar" else epi)  # type: ignore[arg-type]
+        budget = uncertainty_budget(
+            a_per_s=a_b[0],
+            b_rad_per_s=a_b[1],
+            cov_ab=a_b[2],
+            flow=flow,
+            ref=ref,
+            inputs=uncertainty,
+            frame_rate_hz=nominal_frame_rate(record.t_s),
+            exact=exact,
+            n_draws=n_draws,
+            seed=seed,
+        )
     f_fft = pfit.fft.frequency_hz
     fits: dict[str, Any] = {"planar": pfit}
     if epi is not None:
@@ -335,4 +386,5 @@ def identify(
         fits=fits,
         flow=flow,
         reference=ref,
+        budget=budget,
     )

@@ -19,6 +19,7 @@ __all__ = [
     "IdentificationResult",
     "JointResult",
     "Pooled",
+    "PooledBudget",
     "Provenance",
 ]
 
@@ -231,6 +232,10 @@ class IdentificationResult:
     flow : FreeStream
     reference : ModelReference
         The conditions the coefficients were computed with (also in the provenance).
+    budget : Budget or None
+        The full uncertainty budget of Cmα and Cmq (:mod:`.budget`) when
+        uncertainties of the physical inputs were given; serialised as
+        ``budget`` (the key is absent without one).
     """
 
     label: str
@@ -246,6 +251,7 @@ class IdentificationResult:
     fits: dict[str, Any] = field(default_factory=dict, repr=False)
     flow: Any = field(default=None, repr=False)
     reference: Any = field(default=None, repr=False)
+    budget: Any = field(default=None, repr=False)
 
     def __getitem__(self, name: str) -> Estimate:
         return self.estimates[name]
@@ -263,6 +269,8 @@ class IdentificationResult:
         out["fit"] = dict(self.fit)
         out["planarity"] = None if self.planarity is None else dict(self.planarity)
         out["provenance"] = self.provenance.to_dict()
+        if self.budget is not None:
+            out["budget"] = self.budget.as_dict()
         return _clean(out)
 
 
@@ -300,3 +308,89 @@ class JointResult:
             {"labels": list(self.labels), "method": dict(self.method), "notes": list(self.notes)}
         )
         return _clean(out)
+
+
+@dataclass(frozen=True)
+class PooledBudget:
+    """Pooled value of one coefficient over several tests, with its budget.
+
+    The statistical parts (the fits) are independent between the tests and
+    are pooled by inverse-variance weights; the systematic parts (Iy, d, the
+    flow, the frame rate, the reference point) are common to the tests and
+    enter once: per input, the weighted sum of the tests' contributions
+    (fully correlated), never divided by √n.
+
+    Attributes
+    ----------
+    quantity : str
+        ``cm_alpha`` or ``cm_q``.
+    value : float
+        Weighted mean Σwᵢxᵢ/Σwᵢ, wᵢ = 1/u_stat,ᵢ².
+    u_statistical : float
+        (Σwᵢ)^(−1/2).
+    u_systematic : float
+        √Σⱼ(Σᵢ w̃ᵢ cᵢⱼ uⱼ)², w̃ = w/Σw.
+    u : float
+        √(u_statistical² + u_systematic²).
+    expanded : float
+        k·u, k = 2.
+    k : float
+    chi2, dof, p_value : float, int, float
+        χ² = Σwᵢ(xᵢ − x̄)² on n − 1 degrees of freedom and its upper-tail
+        probability: the consistency of the tests within their statistical
+        uncertainties (the systematic parts cancel in the differences).
+    birge_ratio : float
+        √(χ²/(n − 1)); ≈ 1 when the fits explain the scatter.
+    consistent : bool or None
+        p ≥ 0.05 (None for one test).
+    u_birge : float
+        u with the statistical part scaled by max(1, Birge ratio): the
+        uncertainty if the excess scatter is taken as statistical.
+    labels : list of str
+    weights : list of float
+        Normalised weights w̃ᵢ.
+    contributions : dict of str to float
+        Pooled systematic contribution per input (signed).
+    notes : list of str
+    """
+
+    quantity: str
+    value: float
+    u_statistical: float
+    u_systematic: float
+    u: float
+    expanded: float
+    k: float
+    chi2: float
+    dof: int
+    p_value: float
+    birge_ratio: float
+    consistent: bool | None
+    u_birge: float
+    labels: list[str]
+    weights: list[float]
+    contributions: dict[str, float]
+    notes: list[str] = field(default_factory=list)
+
+    def to_dict(self) -> dict[str, Any]:
+        """JSON form."""
+        return _clean(
+            {
+                "value": self.value,
+                "u_statistical": self.u_statistical,
+                "u_systematic": self.u_systematic,
+                "u": self.u,
+                "expanded": self.expanded,
+                "k": self.k,
+                "chi2": self.chi2,
+                "dof": self.dof,
+                "p_value": self.p_value,
+                "birge_ratio": self.birge_ratio,
+                "consistent": self.consistent,
+                "u_birge": self.u_birge,
+                "labels": list(self.labels),
+                "weights": list(self.weights),
+                "contributions": dict(self.contributions),
+                "notes": list(self.notes),
+            }
+        )

@@ -11,9 +11,10 @@ import click
 
 from aerodb.errors import AerodbError, ConfigError
 from aerodb.identify.attitude_io import read_attitude_record
-from aerodb.identify.case_io import read_miro_case
+from aerodb.identify.budget import UncertaintyInputs, inputs_from_options
+from aerodb.identify.case_io import read_miro_case, read_miro_uncertainty
 from aerodb.identify.coefficients import CM_Q_MEANING, ModelReference
-from aerodb.identify.multi import joint_fit, pool
+from aerodb.identify.multi import joint_fit, pool, pool_budget
 from aerodb.identify.reduction import MODELS, identify
 from cfd_postproc.errors import CfdPostprocError
 from cfd_postproc.flow import FreeStream
@@ -21,6 +22,57 @@ from cfd_postproc.flow import FreeStream
 __all__ = ["identify_command"]
 
 _FLOW_OPTS = ("mach", "p_inf", "t_inf", "d", "iy")
+
+# --u-* option (its short name for --type-a) -> key of aerodb.identify.budget.INPUT_NAMES
+_U_OPTS = {
+    "iy": "iy_kg_m2",
+    "d": "d_m",
+    "area": "area_m2",
+    "p-inf": "p_pa",
+    "t-inf": "t_k",
+    "p0": "p0_pa",
+    "t0": "t0_k",
+    "mach": "mach",
+    "fps": "frame_rate_hz",
+    "cg-offset": "cg_offset_m",
+    "cn-alpha": "cn_alpha_per_rad",
+}
+
+
+def _uncertainty(
+    case: str | None,
+    u_opts: dict[str, float | None],
+    values: dict[str, float | None],
+    type_a: tuple[str, ...],
+    flow: FreeStream,
+    area_given: bool,
+) -> UncertaintyInputs | None:
+    """The stated uncertainties: the case's [miro.uncertainty], then the options over it."""
+    from_case = read_miro_uncertainty(case) if case is not None else UncertaintyInputs()
+    opts = {_U_OPTS[k]: v for k, v in u_opts.items()}
+    opts |= {f"{_U_OPTS[k]}_value": v for k, v in values.items()}
+    if values["cg-offset"] is not None and u_opts["cg-offset"] is None:
+        raise click.UsageError("--cg-offset needs --u-cg-offset (its standard uncertainty)")
+    if values["fps"] is not None and u_opts["fps"] is None:
+        raise click.UsageError("--fps needs --u-fps (its standard uncertainty)")
+    stag = flow.basis == "stagnation"
+    wrong = ("p-inf", "t-inf") if stag else ("p0", "t0")
+    bad = [f"--u-{k}" for k in wrong if u_opts[k] is not None]
+    if bad:
+        basis = "stagnation (p0, T0)" if stag else "static (p∞, T∞)"
+        raise click.UsageError(f"{', '.join(bad)}: the free stream is given on the {basis} basis")
+    if u_opts["area"] is not None and not area_given:
+        raise click.UsageError("--u-area: S is πd²/4 here (give --ref-area or [model] area_m2)")
+    from_opts = inputs_from_options(
+        opts, type_a=[_U_OPTS[k] for k in type_a], where="command line"
+    )
+    merged = from_case.merged(from_opts)
+    if "cg_offset_m" in merged and "cn_alpha_per_rad" not in merged:
+        raise click.UsageError(
+            "--u-cg-offset (or [miro.uncertainty] cg_offset_m) needs --cn-alpha "
+            "(or cn_alpha_per_rad): the normal-force slope makes the offset a moment"
+        )
+    return merged if len(merged) else None
 
 
 def _conditions(
@@ -101,6 +153,65 @@ def _text_table(results: list, pooled: dict, joint: Any) -> str:
     return "\n".join(lines)
 
 
+def _budget_text(results: list, pooled_budget: dict | None) -> str:
+    """Per test the budget table, the combined and expanded u; pooled with its verdict."""
+    lines: list[str] = []
+    names = {"cm_alpha": "Cmα", "cm_q": "Cmq+Cmα̇"}
+    for r in results:
+        b = r.budget
+        if b is None:
+            continue
+        lines.append("")
+        lines.append(f"uncertainty budget, {r.label} (flow basis {b.basis}; GUM, k = 2)")
+        head = (
+            f"  {'input':<16} {'value':>12} {'u':>10} {'unit':<6} {'type':<4} {'part':<11} "
+            f"{'u·c Cmα':>10} {'share':>6} {'u·c Cmq':>10} {'share':>6}"
+        )
+        lines.append(head)
+        lines.append("  " + "-" * (len(head) - 2))
+        for key, row in b.table.iterrows():
+            if key == "fit A–B correlation":
+                lines.append(
+                    f"  {'ρ(A, B) fit':<16} {row['value']:>12.3f} {'':>10} {'':<6} "
+                    f"{'A':<4} {'statistical':<11} {'':>10} {row['share_cm_alpha']:>6.1%} "
+                    f"{'':>10} {row['share_cm_q']:>6.1%}"
+                )
+                continue
+            lines.append(
+                f"  {row['symbol']:<16} {row['value']:>12.6g} {row['u']:>10.3g} "
+                f"{row['unit']:<6} {row['type']:<4} {row['part']:<11} "
+                f"{row['contribution_cm_alpha']:>10.3g} {row['share_cm_alpha']:>6.1%} "
+                f"{row['contribution_cm_q']:>10.3g} {row['share_cm_q']:>6.1%}"
+            )
+        for q in ("cm_alpha", "cm_q"):
+            c = b[q]
+            lines.append(
+                f"  {names[q]}: {c.value:.4f}, u_stat {c.u_statistical:.3g}, u_sys "
+                f"{c.u_systematic:.3g}, u_c {c.u:.3g} (linear {c.u_linear:.3g}, Monte Carlo "
+                f"{c.u_mc:.3g}, {b.n_draws} draws: {c.method}"
+                f"{', FLAGGED' if c.flagged else ''}); U (k = 2) {c.expanded:.3g}"
+            )
+        lines.extend(f"  note: {n}" for n in b.notes)
+    if pooled_budget:
+        lines.append("")
+        lines.append("pooled with the budget (statistical parts by weight, systematic once)")
+        for q in ("cm_alpha", "cm_q"):
+            p = pooled_budget[q]
+            if p.consistent is None:
+                verdict = "one test"
+            else:
+                verdict = (
+                    f"χ² {p.chi2:.3g} on {p.dof}, p {p.p_value:.3g}, Birge ratio "
+                    f"{p.birge_ratio:.3g}: {'consistent' if p.consistent else 'NOT consistent'}"
+                )
+            lines.append(
+                f"  {names[q]}: {p.value:.4f} ± {p.expanded:.3g} (k = 2; u_stat "
+                f"{p.u_statistical:.3g}, u_sys {p.u_systematic:.3g}); {verdict}"
+            )
+            lines.extend(f"  note: {n}" for n in p.notes)
+    return "\n".join(lines)
+
+
 @click.command(
     "identify",
     context_settings={"help_option_names": ["-h", "--help"]},
@@ -158,6 +269,32 @@ def _text_table(results: list, pooled: dict, joint: Any) -> str:
     help="Resample the residuals in moving blocks, or by their AR model (sieve).",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Bootstrap seed.")
+@click.option("--u-iy", type=click.FloatRange(min=0), help="Standard uncertainty of Iy [kg m²].")
+@click.option("--u-d", "--u-ref-length", "u_d", type=click.FloatRange(min=0),
+              help="Standard uncertainty of d [m] (also in S = πd²/4).")
+@click.option("--u-area", type=click.FloatRange(min=0),
+              help="Standard uncertainty of S [m²] (only with a given S).")
+@click.option("--u-p-inf", type=click.FloatRange(min=0), help="u of p∞ [Pa] (static basis).")
+@click.option("--u-t-inf", type=click.FloatRange(min=0), help="u of T∞ [K] (static basis).")
+@click.option("--u-p0", type=click.FloatRange(min=0), help="u of p0 [Pa] (stagnation basis).")
+@click.option("--u-t0", type=click.FloatRange(min=0), help="u of T0 [K] (stagnation basis).")
+@click.option("--u-mach", type=click.FloatRange(min=0), help="Standard uncertainty of M.")
+@click.option("--u-fps", type=click.FloatRange(min=0),
+              help="Standard uncertainty of the frame rate [Hz] (scales A and B).")
+@click.option("--fps", type=click.FloatRange(min=0, min_open=True),
+              help="Nominal frame rate [Hz] (default: 1/median Δt of each table).")
+@click.option("--u-cg-offset", type=click.FloatRange(min=0),
+              help="u of the centre of gravity's offset from the pivot [m] (needs --cn-alpha).")
+@click.option("--cg-offset", type=float, default=None,
+              help="Centre of gravity − pivot [m], positive towards the nose (default 0).")
+@click.option("--cn-alpha", type=float,
+              help="Normal-force slope CNα [1/rad] (makes the offset a moment).")
+@click.option("--u-cn-alpha", type=click.FloatRange(min=0),
+              help="Standard uncertainty of CNα [1/rad].")
+@click.option("--type-a", "type_a", multiple=True, type=click.Choice(tuple(_U_OPTS)),
+              help="Mark an input's u as a GUM Type A evaluation (default B); repeatable.")
+@click.option("--mc-draws", type=click.IntRange(min=100), default=2000, show_default=True,
+              help="Monte Carlo draws of the uncertainty budget (GUM Supplement 1).")
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 @click.option(
     "--plot",
@@ -181,6 +318,22 @@ def identify_command(
     n_boot: int,
     boot_kind: str,
     seed: int,
+    u_iy: float | None,
+    u_d: float | None,
+    u_area: float | None,
+    u_p_inf: float | None,
+    u_t_inf: float | None,
+    u_p0: float | None,
+    u_t0: float | None,
+    u_mach: float | None,
+    u_fps: float | None,
+    fps: float | None,
+    u_cg_offset: float | None,
+    cg_offset: float | None,
+    cn_alpha: float | None,
+    u_cn_alpha: float | None,
+    type_a: tuple[str, ...],
+    mc_draws: int,
     as_json: bool,
     plot_path: str | None,
 ) -> None:
@@ -193,6 +346,12 @@ def identify_command(
     Cmα = −2·Iy·B²/(ρSV²d) (Eq 14).  Intervals are 95 %, corrected for
     coloured residuals; a block bootstrap is given beside them.  With several
     tables: per test, the pooled mean and a joint fit with shared Cmα, Cmq.
+
+    With the inputs' standard uncertainties (--u-iy, --u-d, --u-p-inf,
+    --u-t-inf or --u-p0/--u-t0, --u-mach, --u-fps, --u-cg-offset with
+    --cn-alpha; or the case's [miro.uncertainty]) each test also gets its
+    uncertainty budget (GUM linear, checked by Monte Carlo; statistical and
+    systematic parts; U with k = 2) and the tests are pooled with it.
 
     \b
     Example:
@@ -209,6 +368,15 @@ def identify_command(
         )
     flow, ref = run_safely(
         _conditions, case, {"mach": mach, "p_inf": p_inf, "t_inf": t_inf, "d": d, "iy": iy}, area
+    )
+    u_opts = {
+        "iy": u_iy, "d": u_d, "area": u_area, "p-inf": u_p_inf, "t-inf": u_t_inf, "p0": u_p0,
+        "t0": u_t0, "mach": u_mach, "fps": u_fps, "cg-offset": u_cg_offset,
+        "cn-alpha": u_cn_alpha,
+    }
+    values = {"fps": fps, "cg-offset": cg_offset, "cn-alpha": cn_alpha}
+    uncertainty = run_safely(
+        _uncertainty, case, u_opts, values, type_a, flow, ref.area_m2 is not None
     )
 
     def work() -> tuple[list, list]:
@@ -232,6 +400,8 @@ def identify_command(
                         n_bootstrap=n_boot,
                         bootstrap_kind=boot_kind,
                         seed=seed,
+                        uncertainty=uncertainty,
+                        n_draws=mc_draws,
                     )
                 )
         return records, results
@@ -244,6 +414,7 @@ def identify_command(
             joint = joint_fit(results, exact=exact)
         except AerodbError as exc:
             click.echo(f"warning: joint fit not possible: {exc}", err=True)
+    pooled_budget = run_safely(pool_budget, results) if uncertainty is not None else None
     if plot_path:
         from aerodb.identify.plot import plot_fits
 
@@ -254,8 +425,12 @@ def identify_command(
             "pooled": {q: p.to_dict() for q, p in pooled.items()},
             "joint": None if joint is None else joint.to_dict(),
         }
+        if pooled_budget is not None:
+            doc["pooled_budget"] = {q: p.to_dict() for q, p in pooled_budget.items()}
         click.echo(json.dumps(doc, indent=2, ensure_ascii=False))
     else:
         click.echo(_text_table(results, pooled, joint))
+        if uncertainty is not None:
+            click.echo(_budget_text(results, pooled_budget))
         if plot_path:
             click.echo(f"figure: {plot_path}")

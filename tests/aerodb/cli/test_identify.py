@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import hashlib
 import json
+import re
 
 import numpy as np
 import pandas as pd
@@ -155,3 +156,94 @@ def test_plot_svg_and_bad_suffix(tables, tmp_path):
     assert "<svg" in text and "angle of attack" in text and "time t [s]" in text
     res = runner.invoke(cli, ["identify", tables[0], *PAPER, "--plot", str(tmp_path / "f.jpg")])
     assert res.exit_code == 2 and ".png, .svg" in res.output
+
+
+# --- the uncertainty budget (issue 17) ------------------------------------------------
+
+U_OPTS = ["--u-iy", "2e-5", "--u-p-inf", "500", "--u-t-inf", "1", "--u-mach", "0.01",
+          "--u-fps", "2", "--u-d", "2e-5", "--u-cg-offset", "5e-4", "--cn-alpha", "8",
+          "--u-cn-alpha", "0.5", "--type-a", "iy"]
+
+
+def _eq14_13(iy, b, a, p=51122.0, t=166.7, mach=2.0, d=0.04):
+    """Cmα and Cmq of Eqs 14 and 13, written out here."""
+    rho = p / (287.05 * t)
+    v = mach * (1.4 * 287.05 * t) ** 0.5
+    s = 3.141592653589793 * d * d / 4
+    return -2 * iy * b * b / (rho * s * v * v * d), 4 * iy * a / (rho * s * v * d * d)
+
+
+def test_json_budget_per_test_and_pooled(tables):
+    res = CliRunner().invoke(
+        cli, ["identify", *tables, *PAPER, "--json", "--bootstrap", "0", *U_OPTS]
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    for t in doc["tests"]:
+        bud = t["budget"]
+        rows = {r["input"]: r for r in bud["table"]}
+        assert rows["iy_kg_m2"]["type"] == "A" and rows["p_pa"]["type"] == "B"
+        assert rows["frame_rate_hz"]["value"] == pytest.approx(20000.0)
+        b, a = t["B_rad_per_s"]["value"], t["A_per_s"]["value"]
+        up, down = _eq14_13(9.3e-4 + 2e-5, b, a), _eq14_13(9.3e-4 - 2e-5, b, a)
+        assert rows["iy_kg_m2"]["contribution_cm_alpha"] == pytest.approx((up[0] - down[0]) / 2)
+        assert rows["iy_kg_m2"]["contribution_cm_q"] == pytest.approx((up[1] - down[1]) / 2)
+        # Δx: the moment arm CNα·u(Δx)/d
+        assert rows["cg_offset_m"]["contribution_cm_alpha"] == pytest.approx(-8 * 5e-4 / 0.04)
+        for q in ("cm_alpha", "cm_q"):
+            c = bud["coefficients"][q]
+            assert c["expanded"] == pytest.approx(2 * c["u"])
+            assert c["u_statistical"] == pytest.approx(t[q]["sigma"], rel=1e-9)
+    pb = doc["pooled_budget"]
+    for q in ("cm_alpha", "cm_q"):
+        assert pb[q]["u"] >= pb[q]["u_systematic"] > 0
+        assert pb[q]["dof"] == 1 and pb[q]["consistent"] in (True, False)
+    # the identified values are those without a budget
+    plain = json.loads(
+        CliRunner().invoke(cli, ["identify", *tables, *PAPER, "--json", "--bootstrap", "0"]).output
+    )
+    assert "pooled_budget" not in plain and "budget" not in plain["tests"][0]
+    for t, p in zip(doc["tests"], plain["tests"], strict=True):
+        assert t["cm_alpha"] == p["cm_alpha"] and t["cm_q"] == p["cm_q"]
+
+
+def test_text_budget_table_and_verdict(tables):
+    res = CliRunner().invoke(cli, ["identify", *tables, *PAPER, "--bootstrap", "0", *U_OPTS])
+    assert res.exit_code == 0, res.output
+    assert "uncertainty budget, test2" in res.output
+    assert "U (k = 2)" in res.output and "Birge ratio" in res.output
+    assert "statistical parts by weight, systematic once" in res.output
+
+
+def test_case_uncertainty_table_and_options_over_it(tables, tmp_path):
+    case = tmp_path / "case.toml"
+    case.write_text(
+        "[model]\nd_m = 0.04\niy_kg_m2 = 9.3e-4\n[flow]\nmach = 2.0\np_pa = 51122.0\n"
+        't_k = 166.7\n[miro.uncertainty]\niy_kg_m2 = { u = 2e-5, type = "A", note = "pendulum" }\n'
+        "mach = 0.01\n"
+    )
+    base = ["identify", tables[0], "--case", str(case), "--json", "--bootstrap", "0"]
+    doc = json.loads(CliRunner().invoke(cli, base).output)
+    rows = {r["input"]: r for r in doc["tests"][0]["budget"]["table"]}
+    assert rows["iy_kg_m2"]["u"] == 2e-5 and rows["iy_kg_m2"]["note"] == "pendulum"
+    assert rows["mach"]["u"] == 0.01 and rows["p_pa"]["u"] == 0.0
+    doc = json.loads(CliRunner().invoke(cli, [*base, "--u-iy", "4e-5"]).output)
+    rows = {r["input"]: r for r in doc["tests"][0]["budget"]["table"]}
+    assert rows["iy_kg_m2"]["u"] == 4e-5 and rows["iy_kg_m2"]["type"] == "B"
+    assert rows["mach"]["u"] == 0.01
+
+
+@pytest.mark.parametrize(
+    ("extra", "code", "match"),
+    [
+        (["--u-p0", "1000"], 2, "--u-p0: the free stream is given on the static"),
+        (["--u-cg-offset", "5e-4"], 2, "needs --cn-alpha"),
+        (["--u-iy", "-1"], 2, "--u-iy"),
+        (["--u-area", "1e-6"], 2, "--u-area"),
+        (["--type-a", "mach"], 1, "mach_? is marked type A|mach is marked type A"),
+    ],
+)
+def test_budget_option_errors_name_the_option(tables, extra, code, match):
+    res = CliRunner().invoke(cli, ["identify", tables[0], *PAPER, "--bootstrap", "0", *extra])
+    assert res.exit_code == code, res.output
+    assert re.search(match, res.output), res.output

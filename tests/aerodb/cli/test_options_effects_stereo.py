@@ -183,3 +183,91 @@ def test_max_view_angle_bounds_restarted_frames_too(secchi_rec, tmp_path):
     beyond = {(f, k): round(angles(f)[k], 1) for f, k in narrow
               if f in restarts and angles(f)[k] > MAX_ANGLE + SLACK}
     assert beyond == {}
+
+
+# ------------------------------------------------------------------ calibration
+DIST_FREE = {"none": [], "radial": [0, 1], "full": [0, 1, 2, 3, 4]}
+"""Which of OpenCV's (k1, k2, p1, p2, k3) each --distortion model estimates."""
+
+
+def _check_free(dist, model):
+    free = DIST_FREE[model]
+    for k, v in enumerate(dist):
+        assert (v != 0.0) == (k in free), (model, dist)
+
+
+@pytest.fixture(scope="module")
+def synth_cube(tmp_path_factory):
+    from tests.aerodb.cli.test_stereo import RECIPE
+
+    d = tmp_path_factory.mktemp("cube")
+    (d / "recipe.toml").write_text(RECIPE)
+    res = CliRunner().invoke(cli, ["stereo", "synth", "target", str(d / "recipe.toml"),
+                                   "--out", str(d / "out")])
+    assert res.exit_code == 0, res.output
+    return d / "out"
+
+
+def _calibrate(args, out):
+    res = CliRunner().invoke(cli, [*args, "--out", str(out), "--json"])
+    assert res.exit_code == 0, res.output
+    summary = json.loads(res.output[res.output.index("{"):])
+    return summary, json.loads(out.read_text())["cameras"]
+
+
+def test_cube_distortion_models(synth_cube, tmp_path):
+    """--distortion none / radial / full: exactly the model's coefficients are estimated, the
+    others are zero; the fits are nested, so the stereo RMS does not rise with more freedom."""
+    d = synth_cube
+    args = ["stereo", "calibrate", "cube", "--image1", str(d / "camera1.tif"), "--image2",
+            str(d / "camera2.tif"), "--target", str(d / "target.toml"), "--picks",
+            str(d / "picks.toml")]
+    rms = {}
+    for model in ("none", "radial", "full"):
+        summary, cams = _calibrate([*args, "--distortion", model], tmp_path / f"{model}.json")
+        for cam in cams:
+            _check_free(cam["dist"], model)
+        rms[model] = summary["stereo_rms_px"]
+    assert rms["none"] >= rms["radial"] - 1e-9 >= rms["full"] - 2e-9
+
+
+@pytest.fixture(scope="module")
+def board_args(samples_dir):
+    d = samples_dir / "opencv-stereo"
+    return ["stereo", "calibrate", "board", "--cols", "9", "--rows", "6", "--square", "1",
+            "--images1", str(d / "left0[1-4].jpg"), "--images2", str(d / "right0[1-4].jpg")]
+
+
+@pytest.fixture(scope="module")
+def board_default(board_args, tmp_path_factory):
+    return _calibrate(board_args, tmp_path_factory.mktemp("board") / "full.json")
+
+
+def test_board_distortion_models(board_args, board_default, tmp_path):
+    """OpenCV's sample lens has a strong barrel distortion (k1 about −0.25 by OpenCV's own
+    calibrateCamera on these views): --distortion none estimates nothing and leaves an RMS
+    several times the radial one; radial estimates k1 < 0 and k2 only; the default, full,
+    all five; the RMS does not rise with more freedom (nested fits)."""
+    full, cams = board_default
+    for cam in cams:
+        _check_free(cam["dist"], "full")
+    none, cams_none = _calibrate([*board_args, "--distortion", "none"], tmp_path / "n.json")
+    radial, cams_radial = _calibrate([*board_args, "--distortion", "radial"], tmp_path / "r.json")
+    for a, b in zip(cams_none, cams_radial, strict=True):
+        _check_free(a["dist"], "none")
+        _check_free(b["dist"], "radial")
+        assert -0.4 < b["dist"][0] < -0.15
+    assert none["stereo_rms_px"] > 3 * radial["stereo_rms_px"]
+    assert radial["stereo_rms_px"] >= full["stereo_rms_px"] - 1e-9
+
+
+def test_board_refine_intrinsics_moves_the_intrinsics(board_args, board_default, tmp_path):
+    """With --refine-intrinsics the stereo fit frees K as well (without it, each camera's
+    single-camera K is held): K moves, and the stereo RMS, a minimum over more parameters,
+    does not rise."""
+    fixed, cams_fixed = board_default
+    free, cams_free = _calibrate([*board_args, "--refine-intrinsics"], tmp_path / "f.json")
+    assert free["stereo_rms_px"] <= fixed["stereo_rms_px"] + 1e-9
+    moved = [abs(b["K"][0][0] - a["K"][0][0]) / a["K"][0][0]
+             for a, b in zip(cams_fixed, cams_free, strict=True)]
+    assert max(moved) > 1e-4

@@ -270,6 +270,8 @@ def validate_ensight(path: str | os.PathLike[str]) -> None:
     times: dict[str, dict[str, list[str]]] = {}
     tset = ""
     key_prev = ""
+    seen_sections: set[str] = set()
+    seen_lines: set[str] = set()
     lines = text.splitlines()
     for i, ln in enumerate(lines, start=1):
         s = ln.split("#", 1)[0].strip() if not ln.lstrip().startswith("#") else ""
@@ -278,8 +280,17 @@ def validate_ensight(path: str | os.PathLike[str]) -> None:
         up = s.upper()
         if up in ("FORMAT", "GEOMETRY", "VARIABLE", "TIME", "FILE", "MATERIAL",
                   "BLOCK_CONTINUATION", "SCRIPTS"):
+            if up in seen_sections:
+                raise FormatError(p, f"section {up} appears twice", line=i, text=ln,
+                                  check="case syntax")
+            seen_sections.add(up)
             section = up
             continue
+        if s in seen_lines and section != "TIME":
+            # VTK's reader loops on a repeated FORMAT, GEOMETRY or VARIABLE line
+            raise FormatError(p, f"line repeated in {section or 'the header'}", line=i,
+                              text=ln, check="case syntax")
+        seen_lines.add(s)
         if section == "FORMAT":
             if s.lower().replace(" ", "") != "type:ensightgold":
                 raise FormatError(p, "the FORMAT section must read 'type: ensight gold'",

@@ -321,6 +321,14 @@ def _payload_shape(line: bytes) -> int | None:
     return 1 if len(s) >= 8 and re.fullmatch(rb"[A-Za-z0-9+/=]+", s) else None
 
 
+def in_payload(original: bytes, mutated: bytes) -> bool:
+    """Whether the one changed span of ``mutated`` lies in a base64 payload line."""
+    at = make_patch(original, mutated)["offset"]
+    start = original.rfind(b"\n", 0, at) + 1
+    end = original.find(b"\n", at)
+    return _payload_shape(original[start : end if end >= 0 else len(original)]) is not None
+
+
 def same_shape_swap(original: bytes, mutated: bytes, stream: bool = False) -> bool:
     """Whether ``mutated`` is ``original`` with two lines of one shape swapped: lines of
     the same count of numbers and nothing else, or two base64 payloads."""
@@ -715,7 +723,10 @@ def fuzz_target(name: str, n: int, seed: int, worker: Worker, base: Path,
             data = mutate(original, cls, rng, text=target.text)
         mfile.write_bytes(data)
         res = worker.run(name, work)
-        v = verdict(cls, res, ref, target.swap_novel, target.flip_novel)
+        # a digit run of a base64 payload replaced by 'nan' is 3 overwritten characters
+        # of binary data (valid base64 letters): as garbage, not as a number token
+        eff = "garbage" if cls.startswith("token_") and in_payload(original, data) else cls
+        v = verdict(eff, res, ref, target.swap_novel, target.flip_novel)
         if v == "different" and cls == "swap_lines" and same_shape_swap(original, data,
                                                                          target.stream):
             v = "undetectable"

@@ -20,6 +20,7 @@
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -324,6 +325,7 @@ def table2(
     results: Sequence[IdentificationResult],
     pooled: dict[str, Pooled] | None = None,
     joint: JointResult | None = None,
+    pooled_budget: dict[str, PooledBudget] | None = None,
 ) -> pd.DataFrame:
     """Per test, pooled and joint results in the shape of the paper's Table 2.
 
@@ -331,6 +333,12 @@ def table2(
     ``B_rad_per_s`` the value, ``_sigma``, ``_ci95_low`` and ``_ci95_high``;
     plus ``cm_alpha_fft`` (the paper's FFT way) per test.  Index: the test
     labels, then ``"pooled"`` and ``"joint"`` when given.
+
+    When the tests carry an uncertainty budget, also, for ``cm_alpha`` and
+    ``cm_q``: ``_u_statistical``, ``_u_systematic``, ``_U`` (expanded, k = 2)
+    per test; and with ``pooled_budget`` (:func:`pool_budget`) a row
+    ``"pooled (budget)"`` with those and ``_birge_ratio``, ``_chi2_p`` and
+    ``_consistent``, the verdict of the tests' agreement.
     """
     rows = {}
     order = ("frequency_hz", "cm_alpha", "cm_q", "A_per_s", "B_rad_per_s")
@@ -345,12 +353,33 @@ def table2(
             out[f"{q}_ci95_high"] = np.nan if e is None else e.ci95[1]
         return out
 
+    def budget_cols(src: Any) -> dict[str, Any]:
+        out: dict[str, Any] = {}
+        for q in ("cm_alpha", "cm_q"):
+            b = None if src is None else src[q]
+            out[f"{q}_u_statistical"] = np.nan if b is None else b.u_statistical
+            out[f"{q}_u_systematic"] = np.nan if b is None else b.u_systematic
+            out[f"{q}_U"] = np.nan if b is None else b.expanded
+        return out
+
+    with_budget = any(r.budget is not None for r in results)
     for r in results:
         rows[r.label] = row(r.estimates) | {"cm_alpha_fft": r.cm_alpha_fft}
+        if with_budget:
+            rows[r.label] |= budget_cols(r.budget)
     if pooled is not None:
         rows["pooled"] = row(pooled) | {"cm_alpha_fft": np.nan}
     if joint is not None:
         rows["joint"] = row(joint.estimates) | {"cm_alpha_fft": np.nan}
+    if pooled_budget is not None:
+        pb: dict[str, Any] = {"cm_alpha_fft": np.nan} | budget_cols(pooled_budget)
+        for q in ("cm_alpha", "cm_q"):
+            p = pooled_budget[q]
+            pb[q] = p.value
+            pb[f"{q}_birge_ratio"] = p.birge_ratio
+            pb[f"{q}_chi2_p"] = p.p_value
+            pb[f"{q}_consistent"] = p.consistent
+        rows["pooled (budget)"] = pb
     df = pd.DataFrame.from_dict(rows, orient="index")
     df.index.name = "test"
     return df

@@ -368,6 +368,11 @@ def identify(
             n_draws=n_draws,
             seed=seed,
         )
+        if model == "epicyclic" and exact:
+            budget.notes.append(
+                "epicyclic model, exact relation: the budget uses ω0² = B² + A², the "
+                "estimate λ1λ2 − ω1ω2 (equal when the two arms' dampings are equal)"
+            )
     f_fft = pfit.fft.frequency_hz
     fits: dict[str, Any] = {"planar": pfit}
     if epi is not None:

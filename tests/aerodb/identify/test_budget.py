@@ -22,7 +22,9 @@ from aerodb.identify import (
     ModelReference,
     UncertaintyInputs,
     identify,
+    pool,
     pool_budget,
+    table2,
     uncertainty_budget,
 )
 from aerodb.identify.case_io import read_miro_uncertainty
@@ -387,6 +389,21 @@ def test_birge_ratio_flags_tests_that_disagree(two_tests):
     assert p.consistent is False and p.birge_ratio > 5  # about 20/√5: the σ differ by 2
     assert p.u_birge > p.u
     assert any("do not agree" in n for n in p.notes)
+
+
+def test_table2_with_the_budget_and_the_verdict(two_tests):
+    pb = pool_budget(two_tests)
+    df = table2(two_tests, pool(two_tests), None, pb)
+    for r in two_tests:
+        for q in ("cm_alpha", "cm_q"):
+            assert df.loc[r.label, f"{q}_U"] == 2 * r.budget[q].u
+            assert df.loc[r.label, q] == r[q].value
+    row = df.loc["pooled (budget)"]
+    assert row["cm_alpha"] == pb["cm_alpha"].value
+    assert row["cm_q_birge_ratio"] == pb["cm_q"].birge_ratio
+    assert row["cm_alpha_consistent"] == pb["cm_alpha"].consistent
+    # without budgets, the columns of before
+    assert "cm_alpha_U" not in table2([fit(record(np.random.default_rng(4), NOMINAL))]).columns
 
 
 def test_pool_budget_needs_budgets(two_tests, one_test):

@@ -18,7 +18,9 @@ from typing import Any
 import click
 import pandas as pd
 
+from aerodb._text import escape_controls, first_line, json_text
 from aerodb.cli import DEFAULT_DB, run_safely
+from aerodb.cli._types import LENGTH_M, MACH, TOLERANCE
 from aerodb.db import vocabulary as voc
 from aerodb.db.compare import compare
 from aerodb.db.dialect import redact
@@ -75,7 +77,7 @@ def _fmt(x: Any) -> str:
         return ""
     if isinstance(x, float):
         return f"{x:.6g}"
-    return str(x)
+    return escape_controls(str(x))
 
 
 def _echo_table(df: pd.DataFrame) -> None:
@@ -86,12 +88,18 @@ def _echo_table(df: pd.DataFrame) -> None:
 
 
 def _echo_json(obj: Any) -> None:
-    click.echo(json.dumps(obj, indent=1, ensure_ascii=False, default=str))
+    click.echo(json_text(obj, indent=1, default=str, allow_nan=True))
 
 
 def _commit_line(c: Commit, tags: Sequence[str] = ()) -> str:
-    tag = f" ({', '.join(tags)})" if tags else ""
-    return f"{c.short}{tag} {c.committed_at} {c.author} +{c.n_added} -{c.n_removed} {c.message}"
+    """One line per commit: its message's first line, control characters escaped (a
+    message holding a newline or a terminal escape cannot forge or recolour a line).
+    """
+    tag = f" ({', '.join(escape_controls(t) for t in tags)})" if tags else ""
+    return (
+        f"{c.short}{tag} {c.committed_at} {escape_controls(c.author)} "
+        f"+{c.n_added} -{c.n_removed} {first_line(c.message)}"
+    )
 
 
 # ------------------------------------------------------------------ init
@@ -176,7 +184,7 @@ def _identify_context(
 @click.option(
     "--cg-x",
     "cg_x_m",
-    type=float,
+    type=LENGTH_M,
     help="Rotation point (CG) as distance from the base [m], with --model.",
 )
 @click.option(
@@ -381,10 +389,10 @@ def _filter_options(func: Callable[..., Any]) -> Callable[..., Any]:
                 "--source", "source_kind", multiple=True, help=f"Source kind ({kinds}); repeatable."
             ),
             click.option(
-                "--mach-min", type=float, default=None, help="Lowest Mach number (inclusive)."
+                "--mach-min", type=MACH, default=None, help="Lowest Mach number (inclusive)."
             ),
             click.option(
-                "--mach-max", type=float, default=None, help="Highest Mach number (inclusive)."
+                "--mach-max", type=MACH, default=None, help="Highest Mach number (inclusive)."
             ),
         ]
     ):
@@ -517,14 +525,14 @@ def log_cmd(ctx: click.Context, max_count: int | None, as_json: bool) -> None:
 @_filter_options
 @click.option(
     "--atol",
-    type=click.FloatRange(min=0),
+    type=TOLERANCE,
     default=0.0,
     show_default=True,
     help="Ignore value changes up to this absolute amount (per rad).",
 )
 @click.option(
     "--rtol",
-    type=click.FloatRange(min=0),
+    type=TOLERANCE,
     default=0.0,
     show_default=True,
     help="... plus this fraction of the old value.",
@@ -626,7 +634,8 @@ def tag_cmd(
                 _echo_json([t.__dict__ for t in tags])
             for t in [] if as_json else tags:
                 click.echo(
-                    f"{t.name} -> {t.commit_id[:12]} {t.created_at} {t.author} {t.message}".rstrip()
+                    f"{escape_controls(t.name)} -> {t.commit_id[:12]} {t.created_at} "
+                    f"{escape_controls(t.author)} {first_line(t.message)}".rstrip()
                 )
             return
         tag = db.tag(name, ref, message=message, author=author)

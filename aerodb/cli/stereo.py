@@ -17,6 +17,7 @@ from typing import Any
 import click
 import numpy as np
 
+from aerodb.cli._types import FRAME_RATE, FiniteFloat, finite_vector
 from aerodb.errors import AerodbError, ConfigError, InputFileError, PicksError
 
 __all__ = ["stereo"]
@@ -171,7 +172,8 @@ def _glob(pattern: str, what: str) -> list[str]:
     "--rows", type=click.IntRange(2), required=True, help="Inner corners along the other side."
 )
 @click.option(
-    "--square", type=click.FloatRange(min=0, min_open=True), required=True, help="Square side [m]."
+    "--square", type=FiniteFloat(0, 1, lo_open=True, unit="m"), required=True,
+    help="Square side [m]."
 )
 @click.option("--images1", required=True, help="Glob of camera 1's views (quote it).")
 @click.option("--images2", required=True, help="Glob of camera 2's views, paired by sorted name.")
@@ -476,15 +478,8 @@ def _frame_range(value: str | None) -> tuple[int | None, int | None] | None:
 
 
 def _vector(value: str | None, name: str) -> np.ndarray | None:
-    if value is None:
-        return None
-    try:
-        v = np.array([float(x) for x in value.split(",")])
-    except ValueError:
-        raise click.BadParameter(f"{name} {value!r}: expected X,Y,Z") from None
-    if v.shape != (3,):
-        raise click.BadParameter(f"{name} {value!r}: expected three numbers X,Y,Z")
-    return v
+    v = finite_vector(value, name)
+    return None if v is None else np.array(v)
 
 
 @stereo.command("track")
@@ -506,7 +501,7 @@ def _vector(value: str | None, name: str) -> np.ndarray | None:
 @click.option("--cam2", required=True, help="Camera-2 recording.")
 @click.option(
     "--fps",
-    type=click.FloatRange(min=0, min_open=True),
+    type=FRAME_RATE,
     default=None,
     help="Frame rate of image sequences [1/s] (MRAW headers have their own).",
 )
@@ -544,13 +539,13 @@ def _vector(value: str | None, name: str) -> np.ndarray | None:
 )
 @click.option(
     "--marker-radius-px",
-    type=float,
+    type=FiniteFloat(0, 1000, lo_open=True, unit="px"),
     default=None,
     help="Marker radius seen face on [px] (default: from the layout's size_m).",
 )
 @click.option(
     "--max-view-angle",
-    type=click.FloatRange(1, 89),
+    type=FiniteFloat(1, 89, unit="deg"),
     default=None,
     help="Largest angle between a marker's normal and a camera [deg] (default 55).",
 )

@@ -25,6 +25,7 @@ import matplotlib.pyplot as plt
 import pandas as pd
 from matplotlib.figure import Figure
 
+from aerodb._text import escape_controls
 from aerodb.errors import ArgumentError
 
 __all__ = ["Report"]
@@ -56,6 +57,13 @@ class _Item:
     kind: Literal["heading", "paragraph", "table", "figure", "verdict"]
     payload: object
     extra: dict = field(default_factory=dict)
+
+
+def _esc(text: str) -> str:
+    """HTML-escaped text with its control characters shown as escapes (``\\x1b``): HTML
+    cannot hold them, and a report must show what the data held, not act on it.
+    """
+    return html.escape(escape_controls(str(text), allow="\t\n\r"))
 
 
 def _fmt(v: object, digits: int) -> str:
@@ -124,17 +132,17 @@ class Report:
         df: pd.DataFrame = item.payload.map(lambda v: self._rel(v) if isinstance(v, str) else v)
         d = item.extra["digits"]
         cols = list(df.columns)
-        head = "".join(f"<th>{html.escape(str(c))}</th>" for c in cols)
+        head = "".join(f"<th>{_esc(str(c))}</th>" for c in cols)
         if item.extra["index"]:
-            head = f"<th>{html.escape(str(df.index.name or ''))}</th>" + head
+            head = f"<th>{_esc(str(df.index.name or ''))}</th>" + head
         rows = []
         for idx, row in df.iterrows():
-            cells = "".join(f"<td>{html.escape(_fmt(v, d))}</td>" for v in row)
+            cells = "".join(f"<td>{_esc(_fmt(v, d))}</td>" for v in row)
             if item.extra["index"]:
-                cells = f"<td>{html.escape(str(idx))}</td>" + cells
+                cells = f"<td>{_esc(str(idx))}</td>" + cells
             rows.append(f"<tr>{cells}</tr>")
         cap = self._rel(item.extra["caption"])
-        caption = f"<caption>{html.escape(cap)}</caption>" if cap else ""
+        caption = f"<caption>{_esc(cap)}</caption>" if cap else ""
         body = "".join(rows)
         return f"<table>{caption}<thead><tr>{head}</tr></thead><tbody>{body}</tbody></table>"
 
@@ -172,7 +180,7 @@ class Report:
             item = self.items[k]
             if item.extra["level"] in (2, 3):
                 pad = ' style="margin-left:1.2em"' if item.extra["level"] == 3 else ""
-                rows.append(f'<li{pad}><a href="#{name}">{html.escape(item.payload)}</a></li>')
+                rows.append(f'<li{pad}><a href="#{name}">{_esc(item.payload)}</a></li>')
         if not rows:
             return ""
         return f'<nav class="toc"><strong>Contents</strong><ul>{"".join(rows)}</ul></nav>'
@@ -188,24 +196,24 @@ class Report:
         out = Path(out_dir)
         figdir = out / "figures"
         figdir.mkdir(parents=True, exist_ok=True)
-        body, md = [f"<h1>{html.escape(self.title)}</h1>"], [f"# {self.title}", ""]
+        body, md = [f"<h1>{_esc(self.title)}</h1>"], [f"# {self.title}", ""]
         written: list[Path] = []
         anchors = self._anchors()
         body.append(self._toc_html(anchors))
         for k, item in enumerate(self.items):
             if item.kind == "heading":
                 lvl = item.extra["level"]
-                body.append(f'<h{lvl} id="{anchors[k]}">{html.escape(item.payload)}</h{lvl}>')
+                body.append(f'<h{lvl} id="{anchors[k]}">{_esc(item.payload)}</h{lvl}>')
                 md += ["#" * lvl + " " + item.payload, ""]
             elif item.kind == "paragraph":
                 cls = ' class="note"' if item.extra["note"] else ""
                 text = self._rel(item.payload)
-                body.append(f"<p{cls}>{html.escape(text)}</p>")
+                body.append(f"<p{cls}>{_esc(text)}</p>")
                 md += [text, ""]
             elif item.kind == "verdict":
                 ok = item.extra["passed"]
                 cls = "verdict-pass" if ok else "verdict-fail"
-                body.append(f'<p class="{cls}">{html.escape(item.payload)}</p>')
+                body.append(f'<p class="{cls}">{_esc(item.payload)}</p>')
                 md += [f"**{item.payload}**", ""]
             elif item.kind == "table":  # wide tables scroll sideways, never off the page
                 body.append(f'<div class="table-wrap">{self._table_html(item)}</div>')
@@ -223,18 +231,19 @@ class Report:
                 written += [figdir / f"{name}.png", figdir / f"{name}.svg"]
                 b64 = base64.b64encode(png.getvalue()).decode("ascii")
                 body.append(
-                    f'<figure id="fig-{html.escape(name)}"><img alt="{html.escape(cap)}" '
-                    f'src="data:image/png;base64,{b64}"><figcaption>{html.escape(cap)}'
+                    f'<figure id="fig-{_esc(name)}"><img alt="{_esc(cap)}" '
+                    f'src="data:image/png;base64,{b64}"><figcaption>{_esc(cap)}'
                     "</figcaption></figure>"
                 )
                 md += [f"![{cap}](figures/{name}.png)", "", f"*{cap}*", ""]
         page = (
             "<!DOCTYPE html><html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<title>{html.escape(self.title)}</title><style>{_CSS}</style></head><body>"
+            f"<title>{_esc(self.title)}</title><style>{_CSS}</style></head><body>"
             + "\n".join(body) + "</body></html>\n"
         )
         _atomic_write(out / "index.html", page.encode("utf-8"))
-        _atomic_write(out / "summary.md", ("\n".join(md) + "\n").encode("utf-8"))
+        md_text = escape_controls("\n".join(md) + "\n", allow="\t\n\r")
+        _atomic_write(out / "summary.md", md_text.encode("utf-8"))
         return {"html": out / "index.html", "markdown": out / "summary.md", "figures": written}
 
 

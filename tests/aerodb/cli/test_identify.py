@@ -165,12 +165,24 @@ U_OPTS = ["--u-iy", "2e-5", "--u-p-inf", "500", "--u-t-inf", "1", "--u-mach", "0
           "--u-cn-alpha", "0.5", "--type-a", "iy"]
 
 
-def _eq14_13(iy, b, a, p=51122.0, t=166.7, mach=2.0, d=0.04):
-    """Cmα and Cmq of Eqs 14 and 13, written out here."""
+def _eq14_13(iy, b, a, p=51122.0, t=166.7, mach=2.0, d=0.04, s=None):
+    """Cmα and Cmq of Eqs 14 and 13, written out here (S = πd²/4 unless given)."""
     rho = p / (287.05 * t)
     v = mach * (1.4 * 287.05 * t) ** 0.5
-    s = 3.141592653589793 * d * d / 4
+    s = 3.141592653589793 * d * d / 4 if s is None else s
     return -2 * iy * b * b / (rho * s * v * v * d), 4 * iy * a / (rho * s * v * d * d)
+
+
+def _half_change(name, u, b, a, **kw):
+    """(f(x + u) − f(x − u))/2 of Eqs 13-14 in one input: the contribution by definition."""
+    x0 = {"p": 51122.0, "t": 166.7, "mach": 2.0, "d": 0.04} | kw
+    up = _eq14_13(9.3e-4, b, a, **(x0 | {name: x0[name] + u}))
+    down = _eq14_13(9.3e-4, b, a, **(x0 | {name: x0[name] - u}))
+    return (up[0] - down[0]) / 2, (up[1] - down[1]) / 2
+
+
+def _rows(doc, k=0):
+    return {r["input"]: r for r in doc["tests"][k]["budget"]["table"]}
 
 
 def test_json_budget_per_test_and_pooled(tables):
@@ -231,6 +243,96 @@ def test_case_uncertainty_table_and_options_over_it(tables, tmp_path):
     rows = {r["input"]: r for r in doc["tests"][0]["budget"]["table"]}
     assert rows["iy_kg_m2"]["u"] == 4e-5 and rows["iy_kg_m2"]["type"] == "B"
     assert rows["mach"]["u"] == 0.01
+
+
+def test_budget_options_move_the_budget_as_eqs_13_14_say(tables):
+    """--u-d, --u-p-inf, --u-t-inf, --u-mach, --u-fps/--fps, --mc-draws against Eqs 13-14."""
+    res = CliRunner().invoke(
+        cli,
+        ["identify", tables[0], *PAPER, "--json", "--bootstrap", "0", "--u-d", "2e-5",
+         "--u-p-inf", "500", "--u-t-inf", "1", "--u-mach", "0.01", "--u-fps", "2",
+         "--fps", "20000", "--mc-draws", "300"],
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    t = doc["tests"][0]
+    b, a = t["B_rad_per_s"]["value"], t["A_per_s"]["value"]
+    rows = _rows(doc)
+    for key, name, u in (("d_m", "d", 2e-5), ("p_pa", "p", 500.0), ("t_k", "t", 1.0),
+                         ("mach", "mach", 0.01)):
+        want = _half_change(name, u, b, a)
+        # the secant over ±u and the tangent differ by O((u/x)²) ≲ 1e-4 here
+        assert rows[key]["contribution_cm_alpha"] == pytest.approx(want[0], rel=5e-4, abs=1e-12)
+        assert rows[key]["contribution_cm_q"] == pytest.approx(want[1], rel=5e-4, abs=1e-12)
+        assert rows[key]["type"] == "B"
+    # frame rate f ± u scales B and A by (f ± u)/f
+    lam = 2.0 / 20000.0
+    up = _eq14_13(9.3e-4, b * (1 + lam), a * (1 + lam))
+    down = _eq14_13(9.3e-4, b * (1 - lam), a * (1 - lam))
+    assert rows["frame_rate_hz"]["value"] == 20000.0
+    assert rows["frame_rate_hz"]["contribution_cm_alpha"] == pytest.approx(
+        (up[0] - down[0]) / 2, rel=1e-9)  # linear in the rate: exact
+    assert rows["frame_rate_hz"]["contribution_cm_q"] == pytest.approx((up[1] - down[1]) / 2)
+    assert t["budget"]["monte_carlo"]["n_draws"] == 300
+    assert rows["iy_kg_m2"]["u"] == 0.0  # not stated: exact
+
+
+def test_cg_offset_value_and_cn_alpha_uncertainty(tables):
+    """--cg-offset moves Cmα to the CG by −CNα·Δx/d; --u-cn-alpha then counts as Δx·u/d."""
+    res = CliRunner().invoke(
+        cli,
+        ["identify", tables[0], *PAPER, "--json", "--bootstrap", "0", "--u-cg-offset", "5e-4",
+         "--cg-offset", "1e-3", "--cn-alpha", "8", "--u-cn-alpha", "0.5"],
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    t = doc["tests"][0]
+    cb = t["budget"]["coefficients"]
+    assert cb["cm_alpha"]["value"] == pytest.approx(t["cm_alpha"]["value"] - 8 * 1e-3 / 0.04)
+    assert cb["cm_q"]["value"] == pytest.approx(t["cm_q"]["value"])
+    rows = _rows(doc)
+    assert rows["cn_alpha_per_rad"]["contribution_cm_alpha"] == pytest.approx(-1e-3 * 0.5 / 0.04)
+    assert rows["cg_offset_m"]["contribution_cm_alpha"] == pytest.approx(-8 * 5e-4 / 0.04)
+
+
+def test_stagnation_basis_and_area_options(tables, tmp_path):
+    """--u-p0, --u-t0 on a (p0, T0) case and --u-area with a given S, against Eqs 13-14."""
+    case = tmp_path / "case.toml"
+    case.write_text(
+        "[model]\nd_m = 0.04\niy_kg_m2 = 9.3e-4\narea_m2 = 1.3e-3\n"
+        "[flow]\nmach = 2.0\np0_pa = 400000.0\nt0_k = 300.0\n"
+    )
+    res = CliRunner().invoke(
+        cli,
+        ["identify", tables[0], "--case", str(case), "--json", "--bootstrap", "0",
+         "--u-p0", "2000", "--u-t0", "1.5", "--u-area", "1e-6"],
+    )
+    assert res.exit_code == 0, res.output
+    doc = json.loads(res.output)
+    t = doc["tests"][0]
+    b, a = t["B_rad_per_s"]["value"], t["A_per_s"]["value"]
+    rows = _rows(doc)
+
+    def stag(p0, t0):
+        r = 1 + 0.2 * 4.0
+        return {"p": p0 * r ** -3.5, "t": t0 / r, "s": 1.3e-3}
+
+    for key, i, du in (("p0_pa", 0, 2000.0), ("t0_k", 1, 1.5)):
+        lo = [400000.0, 300.0]
+        hi = [400000.0, 300.0]
+        lo[i] -= du
+        hi[i] += du
+        up = _eq14_13(9.3e-4, b, a, **stag(*hi))
+        down = _eq14_13(9.3e-4, b, a, **stag(*lo))
+        for j, q in enumerate(("cm_alpha", "cm_q")):
+            want = (up[j] - down[j]) / 2
+            # secant over ±u vs tangent: O((u/x)²)
+            assert rows[key][f"contribution_{q}"] == pytest.approx(want, rel=5e-4, abs=1e-12)
+    base = stag(400000.0, 300.0)
+    up = _eq14_13(9.3e-4, b, a, **(base | {"s": 1.3e-3 + 1e-6}))
+    down = _eq14_13(9.3e-4, b, a, **(base | {"s": 1.3e-3 - 1e-6}))
+    assert rows["area_m2"]["contribution_cm_q"] == pytest.approx((up[1] - down[1]) / 2, rel=1e-5)
+    assert t["budget"]["basis"] == "stagnation"
 
 
 @pytest.mark.parametrize(

@@ -155,9 +155,9 @@ def test_integrate_time_selects_the_solution_time():
     assert np.linalg.norm(f1 - f3) > 100.0  # 2457 N vs 2656 N along x: the option matters
 
 
-def test_integrate_rho_inf_converts_kinematic_pressure(tmp_path):
-    """The 3 ms p field relabelled kinematic ([0 2 -2 0 0 0 0], values unchanged): with
-    --rho-inf ρ the force is ρ times the solver's force of the Pa field; without it, exit 1."""
+def _kinematic_copy(tmp_path: Path) -> Path:
+    """The stored case's mesh and 3 ms solution, its p relabelled kinematic
+    ([0 2 -2 0 0 0 0], the values kept)."""
     case = tmp_path / "case"
     shutil.copytree(TINY / "constant", case / "constant")
     shutil.copytree(TINY / "system", case / "system")
@@ -166,6 +166,13 @@ def test_integrate_rho_inf_converts_kinematic_pressure(tmp_path):
     text = gzip.decompress(p.read_bytes()).decode()
     assert "[1 -1 -2 0 0 0 0]" in text
     p.write_bytes(gzip.compress(text.replace("[1 -1 -2 0 0 0 0]", "[0 2 -2 0 0 0 0]").encode()))
+    return case
+
+
+def test_integrate_rho_inf_converts_kinematic_pressure(tmp_path):
+    """The 3 ms p field relabelled kinematic ([0 2 -2 0 0 0 0], values unchanged): with
+    --rho-inf ρ the force is ρ times the solver's force of the Pa field; without it, exit 1."""
+    case = _kinematic_copy(tmp_path)
     res = _invoke("integrate", case, "--patches", "ramp", "--json", code=1)
     assert "rho_inf" in res.stderr
     rho = 1.75
@@ -295,3 +302,93 @@ def test_profiles_p_ref_is_the_pressure_subtracted(synthetic_case):
     rows_b = {r["patch"]: r for r in shifted["comparison"]}
     for k in ("CX_surface", "CN_surface", "Cm_surface"):
         assert rows_b["total"][k] == pytest.approx(rows_a["total"][k], rel=1e-6, abs=1e-9)
+
+
+# --------------------------------------------------------------------- export
+
+def _exported(path):
+    import pyvista as pv
+
+    mesh = pv.read(path)
+    names = [str(n) for n in mesh.field_data["patch_names"]]
+    ids = np.asarray(mesh.cell_data["patch_id"])
+    force = np.asarray(mesh.cell_data["force_N"])
+    return {name: force[ids == k].sum(axis=0) for k, name in enumerate(names) if (ids == k).any()}
+
+
+def test_export_time_and_patches_choose_the_solution_and_the_walls(tmp_path):
+    """--time 0.001 --patches ramp: the file holds the ramp only, its face forces summing to
+    the solver's forces_ramp at 1 ms; --patches ramp,floor without --time: those two at 3 ms."""
+    out = tmp_path / "ramp1.vtp"
+    _invoke("export", TINY, "--time", "0.001", "--patches", "ramp", "--out", out)
+    parts = _exported(out)
+    assert list(parts) == ["ramp"]
+    np.testing.assert_allclose(parts["ramp"], _solver_force("ramp", "0.001"), rtol=1e-6,
+                               atol=1e-6)
+    out3 = tmp_path / "two3.vtp"
+    _invoke("export", TINY, "--patches", "ramp,floor", "--out", out3)
+    parts = _exported(out3)
+    assert set(parts) == {"floor", "ramp"}
+    for name in parts:
+        np.testing.assert_allclose(parts[name], _solver_force(name, "0.003"), rtol=1e-6,
+                                   atol=1e-6)
+
+
+def test_export_all_patches_of_a_surfaces_folder(tmp_path):
+    """A folder of one surface per patch: the model's patches must be named, or
+    --all-patches exports every one, each with the solver's force of that patch."""
+    folder = TINY / "postProcessing" / "surfacesVtkLegacy" / "0.003"
+    res = _invoke("export", folder, "--out", tmp_path / "x.vtp", code=2)
+    assert "--all-patches" in res.output
+    out = tmp_path / "all.vtp"
+    _invoke("export", folder, "--all-patches", "--out", out)
+    parts = _exported(out)
+    assert set(parts) == {"floor", "ramp", "plateau"}
+    for name, force in parts.items():
+        np.testing.assert_allclose(force, _solver_force(name, "0.003"), rtol=1e-5, atol=1e-3)
+
+
+def test_export_format_names_the_reader(tmp_path):
+    """--format openfoam reads the case folder (the solver's ramp force); --format vtk takes
+    the same path for a VTK file and stops with a message (exit 1)."""
+    out = tmp_path / "of.vtp"
+    _invoke("export", TINY, "--format", "openfoam", "--patches", "ramp", "--out", out)
+    np.testing.assert_allclose(_exported(out)["ramp"], _solver_force("ramp", "0.003"),
+                               rtol=1e-6, atol=1e-6)
+    res = _invoke("export", TINY, "--format", "vtk", "--patches", "ramp", "--out",
+                  tmp_path / "v.vtp", code=1)
+    assert "error:" in res.stderr and "directory" in res.stderr
+
+
+def test_export_rho_inf_converts_kinematic_pressure(tmp_path):
+    """The kinematic copy of the 3 ms field (see the integrate test): --rho-inf ρ exports face
+    forces summing to ρ times the solver's force; without it, exit 1."""
+    case = _kinematic_copy(tmp_path)
+    _invoke("export", case, "--patches", "ramp", "--out", tmp_path / "k.vtp", code=1)
+    out = tmp_path / "k.vtp"
+    _invoke("export", case, "--patches", "ramp", "--rho-inf", "1.75", "--out", out)
+    np.testing.assert_allclose(_exported(out)["ramp"], 1.75 * _solver_force("ramp", "0.003"),
+                               rtol=1e-6, atol=1e-6)
+
+
+# -------------------------------------------------------------------- history
+
+def test_history_last_is_the_fraction_of_samples_at_the_end():
+    """--last 0.5: the statistics of the last half of the samples (⌊n/2⌋ or ⌈n/2⌉ of them),
+    their mean computed here from the file; the default window (0.2) is another one."""
+    from cfd_postproc.io.openfoam_forces import read_force_coefficients
+
+    run = Path(__file__).resolve().parents[2] / "cases/drev_isl_m2/cfd/cavity/aoa0/" \
+        "postProcessing/forceCoeffs"
+    hist = read_force_coefficients(run)
+    cd = np.asarray(hist.coefficients["Cd"])
+    t = np.asarray(hist.time)
+    row = json.loads(_invoke("history", run, "--last", "0.5", "--columns", "Cd", "--json")
+                     .stdout)["stats"][0]
+    k = row["n"]
+    assert k in (len(cd) // 2, -(-len(cd) // 2))
+    assert row["mean"] == pytest.approx(cd[-k:].mean(), rel=1e-12)
+    assert row["t_start"] == pytest.approx(t[-k], rel=1e-12)
+    default = json.loads(_invoke("history", run, "--columns", "Cd", "--json").stdout)["stats"][0]
+    assert default["n"] in (int(0.2 * len(cd)), -(-len(cd) // 5), round(0.2 * len(cd)))
+    assert default["n"] != k

@@ -26,8 +26,8 @@ FS_HZ = 20000.0
 S = math.pi * 0.04**2 / 4
 
 
-@pytest.fixture(scope="module")
-def attitude(tmp_path_factory):
+def make_attitude(tmp_path_factory):
+    """Table 2's test #2 (Eq 12 with the paper's A, B) at 20 kHz with 0.03° of white noise."""
     a, b = paper_ab(-4.55, -37.1)
     t = np.arange(6000) / FS_HZ
     rng = np.random.default_rng(11)
@@ -35,6 +35,11 @@ def attitude(tmp_path_factory):
     pd.DataFrame({"t_s": t, "alpha_deg": damped(t, a, b) + 0.03 * rng.standard_normal(t.size)}
                  ).to_csv(path, index=False)
     return str(path), t
+
+
+@pytest.fixture(scope="module")
+def attitude(tmp_path_factory):
+    return make_attitude(tmp_path_factory)
 
 
 def _identify(path, *opts):

@@ -507,14 +507,18 @@ def _sensitivities(
     exact: bool,
     c_alpha: float,
     c_q: float,
+    k_q: float,
 ) -> dict[str, dict[str, float]]:
-    """Analytic ∂Cmα/∂xᵢ and ∂Cmq/∂xᵢ (the table of the module docstring)."""
+    """Analytic ∂Cmα/∂xᵢ and ∂Cmq/∂xᵢ (the table of the module docstring).
+
+    ``k_q`` = 4 Iy/(ρV S d²) [s] is given rather than C_q/(λA), which an
+    undamped test (A = 0) would leave undefined.
+    """
     sd = 0.0 if area_given else 1.0
     lam = x["frame_rate_hz"] / x["frame_rate_nominal_hz"]
     a, b, d, m = x["A_per_s"], x["B_rad_per_s"], x["d_m"], x["mach"]
     om2 = lam**2 * (b**2 + (a**2 if exact else 0.0))
     k_a = -c_alpha / om2
-    k_q = c_q / (lam * a) if a != 0.0 else float("nan")
     cna, dx = x["cn_alpha_per_rad"], x["cg_offset_m"]
     sa: dict[str, float] = {
         "iy_kg_m2": c_alpha / x["iy_kg_m2"],
@@ -686,7 +690,13 @@ def uncertainty_budget(
     }
     values = coefficient_model(x, **model_kw)
     c_alpha_pivot = float(values[0]) + x["cn_alpha_per_rad"] * x["cg_offset_m"] / x["d_m"]
-    sens = _sensitivities(x, basis, flow.gamma, area_given, exact, c_alpha_pivot, values[1])
+    # Cmq is linear in λA: its value at λA = 1 is k_q
+    k_q = float(
+        coefficient_model(x | {"A_per_s": 1.0 / (x["frame_rate_hz"] / fr_nominal)}, **model_kw)[1]
+    )
+    sens = _sensitivities(
+        x, basis, flow.gamma, area_given, exact, c_alpha_pivot, float(values[1]), k_q
+    )
     u_a, u_b = math.sqrt(max(cov_ab[0, 0], 0.0)), math.sqrt(max(cov_ab[1, 1], 0.0))
     fit_items = {
         "B_rad_per_s": InputUncertainty(

@@ -504,3 +504,21 @@ def test_case_table_errors_name_the_key(tmp_path, table, match):
 def test_inputs_that_do_not_fit_the_test_are_refused(item, match):
     with pytest.raises(ConfigError, match=match):
         quick_budget([item])
+
+
+def test_undamped_test_still_has_a_cm_q_uncertainty():
+    """A = 0 ± u(A): Cmq = 0 and u(Cmq) = 4 Iy u(A)/(ρ V S d²) (Eq 13), not NaN."""
+    flow = FreeStream.from_static(M, P, T)
+    bud = uncertainty_budget(
+        a_per_s=0.0,
+        b_rad_per_s=187.0,
+        cov_ab=np.diag([0.04, 0.0]),
+        flow=flow,
+        ref=ModelReference(D, IY),
+        inputs=UncertaintyInputs((InputUncertainty("iy_kg_m2", None, 2e-5),)),
+    )
+    rho = P / (R_GAS * T)
+    v = M * math.sqrt(GAMMA * R_GAS * T)
+    want = 4 * IY * 0.2 / (rho * math.pi * D**2 / 4 * v * D**2)
+    assert bud["cm_q"].value == 0.0
+    assert bud["cm_q"].u_statistical == pytest.approx(want, rel=1e-9)

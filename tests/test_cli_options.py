@@ -150,7 +150,7 @@ TESTED_BY: dict[str, str] = {
     "aerodb ingest --no-pooled": ADAPT + "test_identify_json_with_the_case_and_without_the_pooled",
     "aerodb ingest --json": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     # ------------------------------------------------------------------ aerodb init
-    "aerodb init --json": MAIN + "test_db_is_taken_where_users_put_it",
+    "aerodb init --json": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     # ------------------------------------------------------------------ aerodb log
     "aerodb log --max-count": OPT + "test_log_max_count_lists_the_newest",
     "aerodb log --json": OPT + "test_log_max_count_lists_the_newest",
@@ -174,15 +174,15 @@ TESTED_BY: dict[str, str] = {
     "aerodb regress --test": IDENTITY + "test_regress_filters_by_method",
     "aerodb regress --json": DB + "test_regress_exit_codes",
     # ------------------------------------------------------------------ aerodb revert
-    "aerodb revert --message": DB + "test_full_cycle",
-    "aerodb revert --author": DB + "test_full_cycle",
+    "aerodb revert --message": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
+    "aerodb revert --author": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     "aerodb revert --json": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     # ------------------------------------------------------------------ aerodb run
     "aerodb run --db": RUN + "test_failed_regression_exits_1",
-    "aerodb run --out": RUN + "test_failed_regression_exits_1",
+    "aerodb run --out": OPT_RUN + "test_run_author_is_the_commit_author",
     "aerodb run --workers": OPT_RUN + "test_run_workers_reach_the_miro_step",
     "aerodb run --author": OPT_RUN + "test_run_author_is_the_commit_author",
-    "aerodb run --json": MAIN + "test_db_is_taken_where_users_put_it",
+    "aerodb run --json": OPT_RUN + "test_run_author_is_the_commit_author",
     # ------------------------------------------------------------------ aerodb stereo
     "aerodb stereo calibrate board --cols": STEREO + "test_calibrate_board_on_opencv_pairs",
     "aerodb stereo calibrate board --rows": STEREO + "test_calibrate_board_on_opencv_pairs",
@@ -209,9 +209,9 @@ TESTED_BY: dict[str, str] = {
         STEREO + "test_synth_recording_renders_the_recipe_format_and_track_reads_it",
     "aerodb stereo synth target --out": STEREO + "test_synth_then_calibrate_cube",
     "aerodb stereo track --calib": TRACK + "test_track_writes_the_attitude_table",
-    "aerodb stereo track --layout": TRACK + "test_layout_with_two_markers_exit_1",
-    "aerodb stereo track --cam1": TRACK + "test_unreadable_header_exit_1",
-    "aerodb stereo track --cam2": TRACK + "test_mismatched_cameras_exit_1",
+    "aerodb stereo track --layout": TRACK + "test_track_writes_the_attitude_table",
+    "aerodb stereo track --cam1": TRACK + "test_track_writes_the_attitude_table",
+    "aerodb stereo track --cam2": TRACK + "test_track_writes_the_attitude_table",
     "aerodb stereo track --fps": TRACK + "test_image_sequences_need_a_frame_rate",
     "aerodb stereo track --offset": OPT_ST + "test_offset_pairs_camera_2_frames_that_many_later",
     "aerodb stereo track --frames": TRACK + "test_track_writes_the_attitude_table",
@@ -232,8 +232,8 @@ TESTED_BY: dict[str, str] = {
     "aerodb stereo triangulate --method": STEREO + "test_triangulate_csv",
     "aerodb stereo triangulate --json": STEREO + "test_triangulate_csv",
     # ------------------------------------------------------------------ aerodb tag
-    "aerodb tag --message": DB + "test_full_cycle",
-    "aerodb tag --author": DB + "test_full_cycle",
+    "aerodb tag --message": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
+    "aerodb tag --author": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     "aerodb tag --json": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     # ------------------------------------------------------------------ cfd-postproc integrate
     "cfd-postproc integrate --format": STUDY + "test_integrate_cli_json",

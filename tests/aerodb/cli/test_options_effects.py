@@ -246,7 +246,8 @@ TABLE1 = Path(__file__).resolve().parents[3] / "cases/drev_isl_m2/reference/tabl
 
 def test_json_of_ingest_tag_export_and_revert_describe_what_was_done(db_url, tmp_path):
     """The --json documents of the writing commands: counts read off the ingested file
-    (one [[value]] table per value), the commit each acted on, the file written."""
+    (one [[value]] table per value), the commit each acted on, the file written, the
+    message and author given to tag and revert."""
     n = sum(1 for line in TABLE1.read_text().splitlines() if line.strip() == "[[value]]")
     runner = CliRunner()
 
@@ -255,18 +256,22 @@ def test_json_of_ingest_tag_export_and_revert_describe_what_was_done(db_url, tmp
         assert res.exit_code == 0, (args, res.output)
         return json.loads(res.output)
 
-    run("init", "--json")
+    init = run("init", "--json")
+    assert init["backend"] == ("postgresql" if db_url.startswith("postgresql") else "sqlite")
+    assert isinstance(init["schema_version"], int) and init["schema_version"] >= 1
     ing = run("ingest", str(TABLE1), "-m", "Table 1", "--json")
     assert (ing["n_records"], ing["n_added"], ing["n_changed"]) == (n, n, 0)
     commit = ing["commit"]["id"]
     assert ing["head"] == commit and ing["commit"]["message"] == "Table 1"
-    tag = run("tag", "paper", "-m", "as printed", "--json")
+    tag = run("tag", "paper", "-m", "as printed", "--author", "Tag Author", "--json")
     assert (tag["name"], tag["commit_id"], tag["message"]) == ("paper", commit, "as printed")
+    assert tag["author"] == "Tag Author"
     out = tmp_path / "t1.csv"
     exp = run("export", "--format", "csv", "--out", str(out), "--json")
     assert (exp["values"], exp["commit"], exp["format"]) == (n, commit, "csv")
     assert len(_csv_values(out)) == n
-    rev = run("revert", commit, "-m", "undo", "--json")
+    rev = run("revert", commit, "-m", "undo", "--author", "Rev Author", "--json")
+    assert (rev["message"], rev["author"]) == ("undo", "Rev Author")
     assert (rev["reverts_id"], rev["n_removed"], rev["n_added"], rev["kind"]) == (
         commit, n, 0, "revert")
     assert rev["parent_id"] == commit

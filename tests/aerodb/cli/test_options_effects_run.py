@@ -36,11 +36,16 @@ def test_run_author_is_the_commit_author(tmp_path):
     case = write_synthetic_case(tmp_path / "case")
     db = str(tmp_path / "db.sqlite")
     res = CliRunner().invoke(cli, ["run", str(case), "--db", db, "--out", str(tmp_path / "rep"),
-                                   "--author", "Ada Lovelace"])
+                                   "--author", "Ada Lovelace", "--json"])
     assert res.exit_code == 0, res.output
     log = CliRunner().invoke(cli, ["--db", db, "log", "--json"])
     commits = json.loads(log.output)
     assert [c["author"] for c in commits] == ["Ada Lovelace"]
+    # --json: one summary document naming that commit and the report written to --out
+    summary = json.loads(res.stdout)
+    text = json.dumps(summary)
+    assert commits[0]["id"] in text
+    assert str(tmp_path / "rep") in text and any((tmp_path / "rep").iterdir())
 
 
 def test_run_workers_reach_the_miro_step(tmp_path, monkeypatch):

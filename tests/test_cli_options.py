@@ -229,14 +229,15 @@ TESTED_BY: dict[str, str] = {
     "aerodb stereo track --json": TRACK + "test_track_writes_the_attitude_table",
     "aerodb stereo triangulate --calib": STEREO + "test_triangulate_csv",
     "aerodb stereo triangulate --out": STEREO + "test_triangulate_csv",
-    "aerodb stereo triangulate --method": STEREO + "test_triangulate_csv",
+    "aerodb stereo triangulate --method":
+        OPT_ST + "test_triangulate_method_optimal_minimises_the_reprojection_error",
     "aerodb stereo triangulate --json": STEREO + "test_triangulate_csv",
     # ------------------------------------------------------------------ aerodb tag
     "aerodb tag --message": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     "aerodb tag --author": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     "aerodb tag --json": OPT + "test_json_of_ingest_tag_export_and_revert_describe_what_was_done",
     # ------------------------------------------------------------------ cfd-postproc integrate
-    "cfd-postproc integrate --format": STUDY + "test_integrate_cli_json",
+    "cfd-postproc integrate --format": CFD + "test_integrate_and_profiles_format_name_the_reader",
     "cfd-postproc integrate --time": CFD + "test_integrate_time_selects_the_solution_time",
     "cfd-postproc integrate --patches": CFD_INT + "test_case_patches_are_the_configuration_s_and_leave_the_sting_out",
     "cfd-postproc integrate --case": CFD_INT + "test_case_patches_are_the_configuration_s_and_leave_the_sting_out",
@@ -258,7 +259,7 @@ TESTED_BY: dict[str, str] = {
         CFD + "test_integrate_fix_orientation_reverses_flipped_faces",
     "cfd-postproc integrate --json": STUDY + "test_integrate_cli_json",
     # ------------------------------------------------------------------ cfd-postproc profiles
-    "cfd-postproc profiles --format": STUDY + "test_profiles_cli_coefficients_by_both_methods",
+    "cfd-postproc profiles --format": CFD + "test_integrate_and_profiles_format_name_the_reader",
     "cfd-postproc profiles --patches": CFD + "test_profiles_patches_cuts_only_those_patches",
     "cfd-postproc profiles --roll-deg": CFD + "test_profiles_roll_deg_turns_the_cutting_plane",
     "cfd-postproc profiles --nose": CFD + "test_profiles_body_frame_options_follow_a_moved_body",

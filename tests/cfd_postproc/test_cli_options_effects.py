@@ -392,3 +392,20 @@ def test_history_last_is_the_fraction_of_samples_at_the_end():
     default = json.loads(_invoke("history", run, "--columns", "Cd", "--json").stdout)["stats"][0]
     assert default["n"] in (int(0.2 * len(cd)), -(-len(cd) // 5), round(0.2 * len(cd)))
     assert default["n"] != k
+
+
+def test_integrate_and_profiles_format_name_the_reader(synthetic_case, tmp_path):
+    """--format openfoam reads the stored case folder (the solver's ramp force); --format vtk
+    takes it for a VTK file and stops (exit 1).  profiles: --format vtk reads the synthetic
+    surface, --format cgns refuses it (exit 1)."""
+    res = _invoke("integrate", TINY, "--format", "openfoam", "--patches", "ramp", "--json")
+    np.testing.assert_allclose(json.loads(res.stdout)["force"], _solver_force("ramp", "0.003"),
+                               rtol=1e-6, atol=1e-6)
+    assert json.loads(res.stdout)["source"]["format"] == "openfoam"
+    res = _invoke("integrate", TINY, "--format", "vtk", "--patches", "ramp", code=1)
+    assert "error:" in res.stderr
+    path = synthetic_case / "aoa2.vtk"
+    df = _profiles(path, "--format", "vtk")
+    assert set(df["side"]) == {"upper", "lower", "base"}
+    res = _invoke("profiles", path, "--ref-length", D, *FLOW, "--format", "cgns", code=1)
+    assert "error:" in res.stderr

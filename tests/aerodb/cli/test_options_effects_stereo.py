@@ -271,3 +271,42 @@ def test_board_refine_intrinsics_moves_the_intrinsics(board_args, board_default,
     moved = [abs(b["K"][0][0] - a["K"][0][0]) / a["K"][0][0]
              for a, b in zip(cams_fixed, cams_free, strict=True)]
     assert max(moved) > 1e-4
+
+
+def _project(cam, xyz):
+    """Pinhole projection K (R X + t) of the calibration file's camera (no distortion)."""
+    assert not any(cam["dist"])
+    x = (np.array(cam["K"]) @ (np.array(cam["R"]) @ xyz.T + np.array(cam["t"])[:, None])).T
+    return x[:, :2] / x[:, 2:]
+
+
+def test_triangulate_method_optimal_minimises_the_reprojection_error(synth_cube, tmp_path):
+    """Image points with 0.5 px of noise: --method optimal (Hartley-Sturm) gives, point by
+    point, a reprojection error no larger than --method linear's (it is the minimum over all
+    3-D points), and not the same points."""
+    calib = synth_cube / "truth.json"
+    cams = json.loads(calib.read_text())["cameras"][:2]
+    rng = np.random.default_rng(4)
+    xyz = rng.uniform(0.01, 0.06, (12, 3))
+    uv = [_project(c, xyz) + rng.normal(0.0, 0.5, (12, 2)) for c in cams]
+    pts = tmp_path / "pts.csv"
+    pd.DataFrame({"frame": np.arange(12) // 4, "marker": np.arange(12) % 4,
+                  "u1": uv[0][:, 0], "v1": uv[0][:, 1], "u2": uv[1][:, 0], "v2": uv[1][:, 1]}
+                 ).to_csv(pts, index=False)
+
+    def reprojection(method):
+        out = tmp_path / f"{method}.csv"
+        res = CliRunner().invoke(cli, ["stereo", "triangulate", "--calib", str(calib), str(pts),
+                                       "--out", str(out), "--method", method, "--json"])
+        assert res.exit_code == 0, res.output
+        assert json.loads(res.output)["method"] == method
+        got = pd.read_csv(out)[["x_m", "y_m", "z_m"]].to_numpy()
+        err = sum(((_project(c, got) - u) ** 2).sum(axis=1) for c, u in zip(cams, uv,
+                                                                         strict=True))
+        return got, err
+
+    lin, e_lin = reprojection("linear")
+    opt, e_opt = reprojection("optimal")
+    assert (e_opt <= e_lin * (1 + 1e-9) + 1e-12).all()
+    assert np.abs(opt - lin).max() > 1e-9
+    assert np.abs(opt - xyz).max() < 2e-3  # both near the truth: 0.5 px at 1.2 m

@@ -101,3 +101,24 @@ def test_bootstrap_kind_sieve_resamples_by_the_ar_model(attitude):
     for doc in (block, sieve):
         lo, hi = doc["cm_alpha"]["ci95_bootstrap"]
         assert lo < doc["cm_alpha"]["value"] < hi
+
+
+def test_t_start_starts_the_fit_window(attitude):
+    """--t-start 0.01 --t-end 0.2: the window is [0.01, 0.2] and the fit uses the samples in it."""
+    path, t = attitude
+    doc = _identify(path, "--bootstrap", "0", "--t-start", "0.01", "--t-end", "0.2")
+    win = doc["provenance"]["window"]
+    assert win["t_start_s"] == pytest.approx(0.01, abs=0.5 / FS_HZ)
+    assert win["method"] == "given"  # both ends given
+    inside = int(np.sum((t >= 0.01 - 1e-12) & (t <= 0.2 + 1e-12)))
+    assert doc["fit"]["n_samples"] == inside
+
+
+def test_bootstrap_is_the_number_of_resamples(attitude):
+    """--bootstrap 25: 25 resamples recorded and a bootstrap interval; --bootstrap 0: none."""
+    path, _ = attitude
+    some = _identify(path, "--bootstrap", "25")
+    assert some["provenance"]["method"]["bootstrap"]["n"] == 25
+    assert some["cm_alpha"]["ci95_bootstrap"] is not None
+    none = _identify(path, "--bootstrap", "0")
+    assert none["cm_alpha"]["ci95_bootstrap"] is None

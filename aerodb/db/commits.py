@@ -32,6 +32,7 @@ from aerodb.errors import (
 __all__ = [
     "DEFAULT_TIMEOUT_S",
     "DIMENSION_COLUMNS",
+    "ROW_COLUMNS",
     "TIME_FORMAT",
     "Commit",
     "Tag",
@@ -56,12 +57,25 @@ DIMENSION_COLUMNS: dict[str, tuple[str, ...]] = {
 }
 """Columns of the content-addressed dimension tables, ``id`` first."""
 
-_DIM_CONFLICT = {t: "id" for t in DIMENSION_COLUMNS} | {
-    "provenance_inputs": "provenance_id, position"
-}
 _NEW_COLUMNS = tuple(
     c for c in schema.VALUE_COLUMNS if c not in ("vid", "added_seq", "removed_seq")
 )
+ROW_COLUMNS = _NEW_COLUMNS
+"""The columns of a new value version as :meth:`WriteTransaction.insert_rows` takes them:
+``key_digest``, the key columns, the payload columns, ``payload_digest``."""
+BULK_MIN_ROWS = 20_000
+"""A commit adding at least this many value versions, and at least as many as the table
+already holds, builds the value indexes after its rows instead of row by row
+(:meth:`aerodb.db.dialect.Dialect.deferred_indexes`)."""
+
+
+def is_bulk(n_new: int, n_stored: int) -> bool:
+    """Whether a commit adding ``n_new`` versions to ``n_stored`` builds the indexes after
+    its rows: when building them over all rows costs less than inserting into them.
+    """
+    return n_new >= BULK_MIN_ROWS and n_new >= n_stored
+
+
 _COMMIT_COLUMNS = (
     "seq",
     "id",
@@ -180,11 +194,10 @@ def _commit_id(
 
 
 def _changes_digest(lines: Iterable[str]) -> str:
-    h = hashlib.sha256()
-    for line in sorted(lines):
-        h.update(line.encode())
-        h.update(b"\n")
-    return h.hexdigest()
+    """SHA-256 of the sorted lines, each ended by a newline (one update: the same bytes)."""
+    ordered = sorted(lines)
+    text = "\n".join(ordered) + "\n" if ordered else ""
+    return hashlib.sha256(text.encode()).hexdigest()
 
 
 class WriteTransaction:
@@ -203,7 +216,7 @@ class WriteTransaction:
         self.seq = (self.head.seq if self.head else 0) + 1
         self._progress = progress
         self._dims: dict[str, dict[Any, tuple[Any, ...]]] = {t: {} for t in DIMENSION_COLUMNS}
-        self._inserts: list[dict[str, Any]] = []
+        self._inserts: list[tuple[Any, ...]] = []  # in ROW_COLUMNS order
         self._closes: dict[int, tuple[str, str]] = {}
         self.commit: Commit | None = None
 
@@ -214,19 +227,17 @@ class WriteTransaction:
 
     def current(self, keys: Iterable[str]) -> dict[str, tuple[int, str]]:
         """Return the current version of each key: ``key -> (vid, payload digest)``."""
-        keys = list(dict.fromkeys(keys))
-        out: dict[str, tuple[int, str]] = {}
-        for start in range(0, len(keys), 500):
-            part = keys[start : start + 500]
-            marks = ", ".join("?" * len(part))
-            rows = self.db.execute(
-                f"SELECT key_digest, vid, payload_digest FROM coefficient_values "
-                f"WHERE removed_seq IS NULL AND key_digest IN ({marks})",
-                part,
-            ).fetchall()
-            for key, vid, payload in rows:
-                out[key] = (int(vid), payload)
-        return out
+        if self.head is None:  # no commit, so no value version (the lock is held)
+            return {}
+        db = self.db
+        rows = db.dialect.select_in(
+            db.conn,
+            "SELECT key_digest, vid, payload_digest FROM coefficient_values "
+            "WHERE removed_seq IS NULL AND",
+            "key_digest",
+            list(dict.fromkeys(keys)),
+        )
+        return {key: (int(vid), payload) for key, vid, payload in rows}
 
     def add_dimension(self, table: str, row: Sequence[Any]) -> None:
         """Stage a dimension row (its columns in :data:`DIMENSION_COLUMNS` order)."""
@@ -235,7 +246,11 @@ class WriteTransaction:
 
     def insert(self, row: Mapping[str, Any]) -> None:
         """Stage a new value version (a mapping with every stored column but vid/seqs)."""
-        self._inserts.append({c: row[c] for c in _NEW_COLUMNS})
+        self._inserts.append(tuple(row[c] for c in _NEW_COLUMNS))
+
+    def insert_rows(self, rows: Iterable[Sequence[Any]]) -> None:
+        """Stage new value versions given as tuples in :data:`ROW_COLUMNS` order."""
+        self._inserts.extend(rows)
 
     def close(self, vid: int, key: str, payload: str) -> None:
         """Stage the closing of the current version ``vid`` (of ``key``)."""
@@ -258,7 +273,7 @@ class WriteTransaction:
             raise DatabaseError("a commit needs a message (-m MESSAGE)")
         author = author or default_author()
         db = self.db
-        lines = [f"+{r['key_digest']}:{r['payload_digest']}" for r in self._inserts]
+        lines = [f"+{r[0]}:{r[-1]}" for r in self._inserts]
         lines += [f"-{k}:{p}" for k, p in self._closes.values()]
         changes = _changes_digest(lines)
         now = datetime.now(UTC)
@@ -293,38 +308,57 @@ class WriteTransaction:
             f"VALUES ({', '.join('?' * len(_COMMIT_COLUMNS))})",
             [getattr(commit, c) for c in _COMMIT_COLUMNS],
         )
-        for table, rows in self._dims.items():
-            if rows:
-                cols = DIMENSION_COLUMNS[table]
-                db.dialect.executemany(
-                    db.conn,
-                    f"INSERT INTO {table} ({', '.join(cols)}) "
-                    f"VALUES ({', '.join('?' * len(cols))}) "
-                    f"ON CONFLICT ({_DIM_CONFLICT[table]}) DO NOTHING",
-                    list(rows.values()),
-                )
+        self._write_dimensions()
         first = (
             int(db.execute("SELECT coalesce(max(vid), 0) FROM coefficient_values").fetchone()[0])
             + 1
         )
+        # vids are numbered from 1 on, so first - 1 is about the number of versions stored
+        bulk = is_bulk(len(self._inserts), first - 1)
         cols = ("vid", *_NEW_COLUMNS, "added_seq")
-        rows = [
-            (first + i, *(r[c] for c in _NEW_COLUMNS), self.seq)
-            for i, r in enumerate(self._inserts)
-        ]
-        db.dialect.bulk_insert(db.conn, "coefficient_values", cols, rows, progress=tick)
-        vids = list(self._closes)
-        for start in range(0, len(vids), 500):
-            part = vids[start : start + 500]
-            cur = db.execute(
-                f"UPDATE coefficient_values SET removed_seq = ? WHERE removed_seq IS NULL "
-                f"AND vid IN ({', '.join('?' * len(part))})",
-                [self.seq, *part],
-            )
-            if cur.rowcount != len(part):
-                raise DatabaseError(
-                    "a value version to close is no longer current; retry the write"
+        seq = self.seq
+        rows = [(first + i, *r, seq) for i, r in enumerate(self._inserts)]
+        with db.dialect.deferred_indexes(db.conn, "coefficient_values", enabled=bulk):
+            db.dialect.bulk_insert(db.conn, "coefficient_values", cols, rows, progress=tick)
+            del rows
+            vids = list(self._closes)
+            for start in range(0, len(vids), 500):
+                part = vids[start : start + 500]
+                cur = db.execute(
+                    f"UPDATE coefficient_values SET removed_seq = ? WHERE removed_seq IS NULL "
+                    f"AND vid IN ({', '.join('?' * len(part))})",
+                    [seq, *part],
                 )
-            tick(len(part))
+                if cur.rowcount != len(part):
+                    raise DatabaseError(
+                        "a value version to close is no longer current; retry the write"
+                    )
+                tick(len(part))
         self.commit = commit
         return commit
+
+    def _write_dimensions(self) -> None:
+        """Write the staged dimension rows that are not stored yet (content-addressed: a
+        stored id holds the same content), in bulk.
+        """
+        db = self.db
+        for table, staged in self._dims.items():
+            if not staged:
+                continue
+            cols = DIMENSION_COLUMNS[table]
+            if table == "provenance_inputs":
+                have = db.dialect.select_in(
+                    db.conn,
+                    "SELECT provenance_id, position FROM provenance_inputs WHERE",
+                    "provenance_id",
+                    list({k[0] for k in staged}),
+                )
+                stored = {(pid, int(pos)) for pid, pos in have}
+            else:
+                have = db.dialect.select_in(
+                    db.conn, f"SELECT id FROM {table} WHERE", "id", list(staged)
+                )
+                stored = {r[0] for r in have}
+            # only this writer writes them (it holds the lock): no conflict can follow
+            new = [row for k, row in staged.items() if k not in stored]
+            db.dialect.bulk_insert(db.conn, table, cols, new)

@@ -14,6 +14,22 @@ Write locking (one writer at a time, readers never blocked):
 * PostgreSQL: ``LOCK TABLE commits IN EXCLUSIVE MODE`` (plain ``SELECT`` s are not
   blocked) under ``lock_timeout``; the same error when it expires.
 
+Bulk commits: a commit that adds many value versions (at least
+:data:`aerodb.db.commits.BULK_MIN_ROWS`, and at least as many as are stored) drops the
+secondary indexes of ``coefficient_values`` inside its transaction and builds them
+again after its rows are written (:meth:`Dialect.deferred_indexes`): one sort instead
+of a B-tree insert per row and index.  On PostgreSQL it also drops the foreign keys of
+the table and adds them back, which checks every row in one join instead of a trigger
+call per row and key.  The catalog gives the definitions, so what is built again is
+what was there; a crash or an error rolls all of it back with the rest of the commit.
+
+* SQLite: readers go on reading their snapshot (WAL), as for any write.
+* PostgreSQL: dropping them takes ``ACCESS EXCLUSIVE`` locks on the value table and the
+  tables its keys refer to, so readers that start during a bulk commit wait for it to
+  end (seconds per 100,000 values).  The locks are taken with ``NOWAIT``: when a reader
+  holds one of the tables, or the role may not alter them (not their owner), the
+  commit writes row by row as any other, and so never waits for a reader.
+
 Durability: SQLite runs with ``journal_mode=WAL``, ``synchronous=FULL`` (a commit
 survives a power cut, not only a killed process) and ``foreign_keys=ON``.
 """
@@ -24,7 +40,8 @@ import re
 import sqlite3
 import urllib.parse
 from abc import ABC, abstractmethod
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -135,6 +152,49 @@ class Dialect(ABC):
             if progress is not None:
                 progress(len(part))
 
+    in_chunk = 5000
+    """How many values one :meth:`select_in` statement matches at most."""
+
+    def select_in(
+        self, conn: Any, select: str, column: str, values: Sequence[Any]
+    ) -> list[tuple[Any, ...]]:
+        """Rows of ``select`` (a query ending in ``WHERE`` or ``AND``) whose ``column`` is
+        one of ``values``, in statements of :attr:`in_chunk` values.
+        """
+        out: list[tuple[Any, ...]] = []
+        for start in range(0, len(values), self.in_chunk):
+            part = values[start : start + self.in_chunk]
+            out += self.execute(
+                conn, f"{select} {column} IN ({', '.join('?' * len(part))})", part
+            ).fetchall()
+        return out
+
+    @contextmanager
+    def deferred_indexes(self, conn: Any, table: str, *, enabled: bool) -> Iterator[None]:
+        """Inside an open write transaction, drop ``table``'s secondary indexes (and, where
+        that pays, its foreign keys) for the block, and build them again after it.
+
+        A no-op when not ``enabled`` or when the back end cannot drop them now (see the
+        module docstring).  When the block raises, nothing is rebuilt: the caller rolls
+        the transaction back, and with it the drop.
+        """
+        rebuild = self._drop_indexes(conn, table) if enabled else None
+        if rebuild is None:
+            yield
+            return
+        statements, restore = rebuild
+        try:
+            yield
+            self.execute_script(conn, statements)
+        finally:
+            restore()
+
+    def _drop_indexes(self, conn: Any, table: str) -> tuple[list[str], Callable[[], None]] | None:
+        """Drop what :meth:`deferred_indexes` defers; return the statements that build it
+        again and a callable restoring connection settings, or ``None`` when not done.
+        """
+        return None
+
     @abstractmethod
     def begin_write(self, conn: Any, timeout_s: float) -> None:
         """Start a transaction holding the database's single write lock."""
@@ -217,6 +277,28 @@ class SQLiteDialect(Dialect):
 
     def _executemany(self, conn: Any, text: str, rows: Sequence[Sequence[Any]]) -> None:
         conn.executemany(text, rows)
+
+    bulk_cache_kib = 65536
+    """Page cache of a bulk commit (KiB): the index builds sort in memory."""
+
+    def _drop_indexes(self, conn: Any, table: str) -> tuple[list[str], Callable[[], None]] | None:
+        """``DROP INDEX`` each index of ``table`` that has SQL (not the automatic ones)."""
+        rows = self.execute(
+            conn,
+            "SELECT name, sql FROM sqlite_master WHERE type = 'index' AND tbl_name = ? "
+            "AND sql IS NOT NULL ORDER BY name",
+            (table,),
+        ).fetchall()
+        if not rows:
+            return None
+        cache = int(self.execute(conn, "PRAGMA cache_size").fetchone()[0])
+        self.execute_script(conn, [f"DROP INDEX {_quote(name)}" for name, _ in rows])
+        self.execute(conn, f"PRAGMA cache_size = {-int(self.bulk_cache_kib)}")
+
+        def restore() -> None:
+            self.execute(conn, f"PRAGMA cache_size = {cache}")
+
+        return [sql for _, sql in rows], restore
 
     def begin_write(self, conn: Any, timeout_s: float) -> None:
         """``BEGIN IMMEDIATE``: take the write lock now, waiting up to the busy timeout."""
@@ -314,21 +396,99 @@ class PostgresDialect(Dialect):
         chunk: int = 5000,
         progress: Progress | None = None,
     ) -> None:
-        """``COPY ... FROM STDIN``: an order of magnitude faster than INSERTs."""
+        """``COPY ... FROM STDIN (FORMAT BINARY)``: an order of magnitude faster than
+        INSERTs; binary, with the column types of the catalog, so nothing is parsed.
+        """
         if not rows:
             return
-        stmt = f"COPY {table} ({', '.join(columns)}) FROM STDIN"
+        stmt = f"COPY {table} ({', '.join(columns)}) FROM STDIN (FORMAT BINARY)"
         try:
+            types = self._column_types(conn, table, columns)
             with conn.cursor() as cur, cur.copy(stmt) as copy:
+                copy.set_types(types)
+                write_row = copy.write_row
                 for start in range(0, len(rows), chunk):
                     part = rows[start : start + chunk]
                     for row in part:
-                        copy.write_row(row)
+                        write_row(row)
                     if progress is not None:
                         progress(len(part))
         except Exception as exc:
             self.reraise(exc)
             raise
+
+    def _column_types(self, conn: Any, table: str, columns: Sequence[str]) -> list[str]:
+        """The catalog's type of each column (for binary ``COPY``)."""
+        rows = self.execute(
+            conn,
+            "SELECT attname, format_type(atttypid, atttypmod) FROM pg_attribute "
+            "WHERE attrelid = to_regclass(?) AND attnum > 0 AND NOT attisdropped",
+            (table,),
+        ).fetchall()
+        types = dict(rows)
+        missing = [c for c in columns if c not in types]
+        if missing:
+            raise DatabaseError(f"PostgreSQL: table {table} has no column(s) {missing}")
+        return [types[c] for c in columns]
+
+    in_chunk = 50_000
+
+    def select_in(
+        self, conn: Any, select: str, column: str, values: Sequence[Any]
+    ) -> list[tuple[Any, ...]]:
+        """As the base class, with one array parameter (``= ANY(?)``) per statement."""
+        out: list[tuple[Any, ...]] = []
+        for start in range(0, len(values), self.in_chunk):
+            part = list(values[start : start + self.in_chunk])
+            out += self.execute(conn, f"{select} {column} = ANY(?)", (part,)).fetchall()
+        return out
+
+    def _drop_indexes(self, conn: Any, table: str) -> tuple[list[str], Callable[[], None]] | None:
+        """Drop the foreign keys and the indexes that back no constraint, if the locks
+        can be had at once (``NOWAIT``) and the role may; else ``None``, nothing done.
+        """
+        psycopg = self._psycopg()
+        self.execute(conn, "SAVEPOINT aerodb_deferred_indexes")
+        try:
+            fks = self.execute(
+                conn,
+                "SELECT conname, pg_get_constraintdef(oid), confrelid::regclass::text "
+                "FROM pg_constraint WHERE conrelid = to_regclass(?) AND contype = 'f' "
+                "ORDER BY conname",
+                (table,),
+            ).fetchall()
+            indexes = self.execute(
+                conn,
+                "SELECT c.relname, pg_get_indexdef(i.indexrelid) FROM pg_index i "
+                "JOIN pg_class c ON c.oid = i.indexrelid WHERE i.indrelid = to_regclass(?) "
+                "AND NOT EXISTS (SELECT 1 FROM pg_constraint k WHERE k.conindid = i.indexrelid) "
+                "ORDER BY c.relname",
+                (table,),
+            ).fetchall()
+            if not fks and not indexes:
+                self.execute(conn, "RELEASE SAVEPOINT aerodb_deferred_indexes")
+                return None
+            locked = [table, *sorted({ref for _, _, ref in fks} - {table})]
+            statements = [f"LOCK TABLE {', '.join(locked)} IN ACCESS EXCLUSIVE MODE NOWAIT"]
+            if fks:
+                drops = ", ".join(f"DROP CONSTRAINT {_quote(name)}" for name, _, _ in fks)
+                statements.append(f"ALTER TABLE {table} {drops}")
+            if indexes:
+                statements.append(f"DROP INDEX {', '.join(_quote(n) for n, _ in indexes)}")
+            conn.execute(";\n".join(statements))
+        except psycopg.Error as exc:
+            if getattr(exc, "sqlstate", None) not in ("55P03", "42501"):  # locked; not owner
+                self.reraise(exc)
+                raise
+            self.execute(conn, "ROLLBACK TO SAVEPOINT aerodb_deferred_indexes")
+            self.execute(conn, "RELEASE SAVEPOINT aerodb_deferred_indexes")
+            return None
+        self.execute(conn, "RELEASE SAVEPOINT aerodb_deferred_indexes")
+        rebuild = [sql for _, sql in indexes]
+        if fks:
+            adds = ", ".join(f"ADD CONSTRAINT {_quote(name)} {d}" for name, d, _ in fks)
+            rebuild.append(f"ALTER TABLE {table} {adds}")
+        return rebuild, lambda: None
 
     def begin_write(self, conn: Any, timeout_s: float) -> None:
         """``BEGIN`` + ``LOCK TABLE commits IN EXCLUSIVE MODE`` under ``lock_timeout``."""
@@ -406,3 +566,8 @@ class PostgresDialect(Dialect):
         if isinstance(exc, psycopg.OperationalError):
             raise DatabaseConnectionError(f"PostgreSQL: {msg}") from exc
         raise DatabaseError(f"PostgreSQL: {msg}") from exc
+
+
+def _quote(name: str) -> str:
+    """Quote an identifier read from the catalog (SQL standard: double the quotes)."""
+    return '"' + name.replace('"', '""') + '"'

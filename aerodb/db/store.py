@@ -56,6 +56,7 @@ from aerodb.errors import (
 
 __all__ = [
     "DIMENSION_COLUMNS",
+    "ROW_COLUMNS",
     "Commit",
     "Database",
     "Tag",
@@ -67,10 +68,10 @@ __all__ = [
 
 from aerodb.db.commits import (  # noqa: F401  (re-exported: the store's public names)
     _COMMIT_COLUMNS,
-    _DIM_CONFLICT,
     _NEW_COLUMNS,
     DEFAULT_TIMEOUT_S,
     DIMENSION_COLUMNS,
+    ROW_COLUMNS,
     TIME_FORMAT,
     Commit,
     Tag,

@@ -204,7 +204,7 @@ TESTED_BY: dict[str, str] = {
     "aerodb stereo synth recording --out":
         STEREO + "test_synth_recording_renders_the_recipe_format_and_track_reads_it",
     "aerodb stereo synth recording --workers":
-        STEREO + "test_synth_recording_renders_the_recipe_format_and_track_reads_it",
+        OPT_ST + "test_synth_recording_workers_is_the_process_count",
     "aerodb stereo synth recording --json":
         STEREO + "test_synth_recording_renders_the_recipe_format_and_track_reads_it",
     "aerodb stereo synth target --out": STEREO + "test_synth_then_calibrate_cube",
@@ -215,8 +215,7 @@ TESTED_BY: dict[str, str] = {
     "aerodb stereo track --fps": TRACK + "test_image_sequences_need_a_frame_rate",
     "aerodb stereo track --offset": OPT_ST + "test_offset_pairs_camera_2_frames_that_many_later",
     "aerodb stereo track --frames": TRACK + "test_track_writes_the_attitude_table",
-    "aerodb stereo track --workers":
-        STEREO + "test_synth_recording_renders_the_recipe_format_and_track_reads_it",
+    "aerodb stereo track --workers": OPT_ST + "test_track_workers_is_the_process_count",
     "aerodb stereo track --chunk": OPT_ST + "test_chunk_sets_the_frames_per_chunk",
     "aerodb stereo track --flow": TRACK + "test_track_csv_and_tunnel_axes",
     "aerodb stereo track --up": TRACK + "test_track_csv_and_tunnel_axes",

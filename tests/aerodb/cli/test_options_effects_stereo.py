@@ -310,3 +310,57 @@ def test_triangulate_method_optimal_minimises_the_reprojection_error(synth_cube,
     assert (e_opt <= e_lin * (1 + 1e-9) + 1e-12).all()
     assert np.abs(opt - lin).max() > 1e-9
     assert np.abs(opt - xyz).max() < 2e-3  # both near the truth: 0.5 px at 1.2 m
+
+
+# ------------------------------------------------------------------ --workers
+class _SpyPool:
+    """Stands in for concurrent.futures.ProcessPoolExecutor: records max_workers and runs the
+    work in threads of that many (the process count is what the option sets)."""
+
+    seen: list = []
+
+    def __new__(cls, max_workers=None, **kw):
+        import concurrent.futures as cf
+
+        cls.seen.append(max_workers)
+        return cf.ThreadPoolExecutor(max_workers=max_workers or 2)
+
+
+@pytest.fixture
+def spy_pool(monkeypatch):
+    import concurrent.futures as cf
+
+    _SpyPool.seen = []
+    monkeypatch.setattr(cf, "ProcessPoolExecutor", _SpyPool)
+    return _SpyPool.seen
+
+
+def test_track_workers_is_the_process_count(secchi_rec, tmp_path, spy_pool):
+    """--workers 3: the tracking pool is made with 3 processes (a spy pool records it), and
+    the attitude is the truth's as with one."""
+    out = tmp_path / "w3.csv"
+    args = ["stereo", "track", "--calib", str(secchi_rec.calibration), "--layout",
+            str(secchi_rec.layout), "--cam1", str(secchi_rec.cam1), "--cam2",
+            str(secchi_rec.cam2), "--out", str(out), "--frames", "0:30", "--chunk", "10"]
+    res = CliRunner().invoke(cli, [*args, "--workers", "3"])
+    assert res.exit_code == 0, res.output
+    assert spy_pool == [3]
+    truth = _truth(secchi_rec).loc[0:29, "pitch_deg"].to_numpy()
+    assert np.abs(read_attitude(out)["pitch_deg"].to_numpy() - truth).max() < 0.02
+
+
+def test_synth_recording_workers_is_the_process_count(tmp_path, spy_pool):
+    """--workers 3: the rendering pool has 3 processes; the seeded render is the same as with
+    --workers 1, frame for frame."""
+    (tmp_path / "rec.toml").write_text(
+        "duration_s = 0.004\nfps = 2000.0\nmarkers = 'secchi'\nseed = 4\n"
+        "t_perturbation_s = 0.0\nphase_deg = 30.0\n")
+    frames = {}
+    for w in (3, 1):
+        res = CliRunner().invoke(cli, ["stereo", "synth", "recording", str(tmp_path / "rec.toml"),
+                                       "--out", str(tmp_path / f"w{w}"), "--workers", str(w)])
+        assert res.exit_code == 0, res.output
+        rec = open_recording(tmp_path / f"w{w}" / "cam1.cihx")
+        frames[w] = rec.frames(0, len(rec))
+    assert spy_pool == [3, 1]
+    np.testing.assert_array_equal(frames[3], frames[1])

@@ -409,3 +409,22 @@ def test_integrate_and_profiles_format_name_the_reader(synthetic_case, tmp_path)
     assert set(df["side"]) == {"upper", "lower", "base"}
     res = _invoke("profiles", path, "--ref-length", D, *FLOW, "--format", "cgns", code=1)
     assert "error:" in res.stderr
+
+
+def test_profiles_flow_gives_p_over_pinf_and_cp(synthetic_case):
+    """--mach 2 --p-inf 51122 --t-inf 166.7: p/p∞ and Cp = (p − p∞)/q with q = γ/2 p∞ M²
+    (= 143 141.6 Pa, written out here); other free streams scale them as they must."""
+    q = 0.5 * 1.4 * 51122.0 * 2.0**2
+    df = _profiles(synthetic_case / "aoa2.vtk")
+    np.testing.assert_allclose(df["p_over_pinf"], df["p_pa"] / 51122.0, rtol=1e-12)
+    np.testing.assert_allclose(df["cp"], (df["p_pa"] - 51122.0) / q, rtol=1e-9, atol=1e-12)
+    res = _invoke("profiles", synthetic_case / "aoa2.vtk", "--ref-length", D, "--mach", "3",
+                  "--p-inf", "40000", "--t-inf", "200")
+    from io import StringIO
+
+    other = pd.read_csv(StringIO(res.stdout))
+    np.testing.assert_allclose(other["p_over_pinf"], other["p_pa"] / 40000.0, rtol=1e-12)
+    np.testing.assert_allclose(other["cp"], (other["p_pa"] - 40000.0) / (0.7 * 40000.0 * 9),
+                               rtol=1e-9, atol=1e-12)
+    without = _invoke("profiles", synthetic_case / "aoa2.vtk", "--ref-length", D)
+    assert "cp" not in pd.read_csv(StringIO(without.stdout)).columns

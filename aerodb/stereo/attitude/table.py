@@ -22,7 +22,9 @@ Writes are atomic (a temporary file renamed into place).
 
 from __future__ import annotations
 
+import csv
 import hashlib
+import io
 import json
 import os
 import tempfile
@@ -36,6 +38,7 @@ import pyarrow as pa
 import pyarrow.parquet as pq
 from numpy.typing import ArrayLike, NDArray
 
+from aerodb._text import decode_utf8
 from aerodb.errors import InputFileError, PoseError
 from aerodb.stereo.attitude.pose import PoseFit, TunnelFrame, aerodynamic_angles
 from aerodb.stereo.geometry.rotations import EULER_SEQUENCE, matrix_to_euler
@@ -388,6 +391,21 @@ def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
     precision, so the 17 significant digits :func:`write_attitude` writes read
     back bit-exactly.
 
+    The reader is strict, so that a damaged file is an error and never fewer
+    rows or other numbers (see :func:`_check_csv_text`, :func:`_check_times`):
+
+    * CSV: UTF-8 without NUL bytes, every line ended by a newline (the writer
+      ends every line: a last line without one is a file cut short), every row
+      with as many fields as the header, and as many rows read as there are
+      lines;
+    * Parquet: the row count of the footer is the number of rows read, and page
+      checksums are verified where the writer stored them;
+    * both: a ``t_s`` column holds finite times whose median step implies a
+      frame rate of 10 Hz to 1 MHz (:data:`FRAME_RATE_HZ`), which catches a
+      table in milliseconds.  NaN in the angle columns is a frame without a
+      pose (skipped and counted by the identification); NaN in ``t_s`` is an
+      error.
+
     Returns
     -------
     pandas.DataFrame
@@ -397,7 +415,8 @@ def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
     Raises
     ------
     InputFileError
-        Missing file, unknown suffix, or a file that does not parse.
+        Missing file, unknown suffix, a file that does not parse, or one of the
+        checks above (the line, byte or row and the column named).
     """
     p = Path(path)
     fmt = _format(p)
@@ -408,18 +427,118 @@ def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
     attrs: dict[str, Any] = {}
     try:
         if fmt == "parquet":
-            arrow = pq.read_table(p)
+            arrow = pq.read_table(p, page_checksum_verification=True)
+            declared = pq.ParquetFile(p).metadata.num_rows
+            if declared != arrow.num_rows:
+                raise InputFileError(
+                    p, f"the footer declares {declared} rows, {arrow.num_rows} were read",
+                    hint=_DAMAGED,
+                )
             raw = (arrow.schema.metadata or {}).get(METADATA_KEY)
             if raw:
                 attrs = json.loads(raw.decode("utf-8"))
             table = arrow.to_pandas()
         else:
-            table = pd.read_csv(p, **_CSV_EXACT)
+            try:
+                data = p.read_bytes()
+            except OSError as exc:
+                raise InputFileError(p, f"cannot read the attitude table: {exc.strerror}") from exc
+            text = decode_utf8(data, p, what="attitude table")
+            n_rows = _check_csv_text(p, data, text)
+            table = pd.read_csv(io.StringIO(text), **_CSV_EXACT)
+            if len(table) != n_rows:
+                raise InputFileError(
+                    p, f"{n_rows} data lines but {len(table)} rows parsed", hint=_DAMAGED
+                )
+    except InputFileError:
+        raise
     except (pa.ArrowException, OSError, ValueError, UnicodeDecodeError) as exc:
         raise InputFileError(p, f"cannot read the attitude table: {exc}") from exc
     table.columns = [str(c).strip() for c in table.columns]
+    _check_times(p, table, csv_lines=fmt == "csv")
     table.attrs.update(attrs)
     return table
+
+
+FRAME_RATE_HZ = (10.0, 1e6)
+"""The frame rates an attitude table's time step may imply [Hz]: 10 Hz to 1 MHz."""
+
+_DAMAGED = (
+    "the file is damaged or cut short: write it again (aerodb stereo track) or restore it"
+)
+
+
+def _check_csv_text(p: Path, data: bytes, text: str) -> int:
+    """Check the CSV text of an attitude table; return its number of data rows."""
+    nul = data.find(b"\0")
+    if nul >= 0:
+        raise InputFileError(
+            p, f"NUL byte at byte offset {nul}: not a text table", hint=_DAMAGED,
+            line=data[:nul].count(b"\n") + 1,
+        )
+    if not text.strip():
+        raise InputFileError(p, "the attitude table is empty", hint="expected a header line")
+    if not text.endswith(("\n", "\r")):
+        raise InputFileError(
+            p,
+            "the last line does not end with a newline: the file looks cut short "
+            "(its last number may be incomplete)",
+            line=text.count("\n") + 1,
+            hint="if the file is complete, end its last line with a newline",
+        )
+    reader = csv.reader(io.StringIO(text))
+    header: list[str] | None = None
+    n = 0
+    for cells in reader:
+        if not cells or all(not c.strip() for c in cells):
+            continue  # pandas skips blank lines too
+        if header is None:
+            header = cells
+            continue
+        if len(cells) != len(header):
+            raise InputFileError(
+                p,
+                f"{len(cells)} fields, but the header has {len(header)} columns",
+                line=reader.line_num,
+                hint=_DAMAGED,
+            )
+        n += 1
+    return n
+
+
+def _check_times(p: Path, table: pd.DataFrame, *, csv_lines: bool) -> None:
+    """Finite ``t_s`` with a step that implies a plausible frame rate (when the column is there).
+
+    Text in the column is left to the readers of the columns (they name it).
+    """
+    if "t_s" not in table.columns or len(table) == 0:
+        return
+    raw = table["t_s"]
+    t = pd.to_numeric(raw, errors="coerce").to_numpy(dtype=float)
+    numeric_bad = ~np.isfinite(t) & (raw.isna().to_numpy() | np.isinf(t))
+    if numeric_bad.any():
+        row = int(np.flatnonzero(numeric_bad)[0])
+        raise InputFileError(
+            p,
+            f"column 't_s' is not finite ({t[row]!r}) in data row {row + 1}",
+            line=row + 2 if csv_lines else None,
+            hint="every frame has a time [s]: NaN marks a missing angle, never a missing time",
+        )
+    t = t[np.isfinite(t)]
+    if len(t) < 2:
+        return
+    step = float(np.median(np.diff(t)))
+    if step <= 0:
+        return  # not increasing: the identification says so, naming the rows
+    lo, hi = FRAME_RATE_HZ
+    rate = 1.0 / step
+    if not lo * (1 - 1e-9) <= rate <= hi * (1 + 1e-9):  # the bounds themselves, rounded
+        raise InputFileError(
+            p,
+            f"column 't_s': the median time step {step:g} s implies a frame rate of "
+            f"{rate:g} Hz, outside {lo:g} Hz to {hi:g} Hz",
+            hint="t_s is in seconds: a time in milliseconds (or frames) must be converted",
+        )
 
 
 def read_attitude(path: str | os.PathLike[str]) -> pd.DataFrame:

@@ -93,6 +93,14 @@ def read_csv(path: str | Path) -> list[CoefficientRecord]:
 
 def _check_header(path: Path, header: list[str], line: int) -> None:
     unknown = [h for h in header if h not in ACCEPTED_FIELDS and not h.startswith("db_")]
+    if unknown and len(unknown) == len(header):  # another file: its contents are not quoted
+        raise RecordFileError(
+            path,
+            f"not a record CSV: none of the {len(header)} cells of the header line is a "
+            "record column",
+            line=line,
+            hint=f"accepted columns: {', '.join(ROW_FIELDS)} (or alpha_deg etc.)",
+        )
     if unknown:
         raise RecordFileError(
             path,

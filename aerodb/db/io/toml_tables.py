@@ -158,6 +158,12 @@ def read_toml(path: str | Path) -> ReferenceTable:
             path, f"TOML syntax error: {exc}", line=int(m.group(1)) if m else None
         ) from None
     unknown = set(doc) - _TOP
+    if unknown and not set(doc) & _TOP:  # another file: its contents are not quoted
+        raise RecordFileError(
+            path,
+            f"not a reference table: none of its {len(doc)} top-level keys is a section "
+            f"of one ({', '.join(sorted(_TOP))})",
+        )
     if unknown:
         raise RecordFileError(
             path,

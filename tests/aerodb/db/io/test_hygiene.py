@@ -203,3 +203,26 @@ def test_json_export_escapes_control_characters_and_reads_back(tmp_path, record)
     assert not any(c in raw for c in "\x1b\x00\x07\x9b\x7f\u2028")
     assert "\\u001b" in raw and "\\u009b" in raw
     assert read_json(p) == [record(note=note)]
+
+
+SECRET = "TOP-SECRET-7f3a"
+
+
+@pytest.mark.parametrize(
+    ("name", "text"),
+    [
+        ("f.csv", f"{SECRET},other\n1,2\n"),
+        ("f.toml", f'{SECRET} = "x"\n[owner]\nname = "{SECRET}"\n'),
+        ("g.toml", f"{SECRET}\n"),
+        ("f.json", f'{{"{SECRET}": 1}}\n'),
+        ("g.json", f"{SECRET}\n"),
+    ],
+)
+def test_a_foreign_file_is_refused_without_quoting_it(tmp_path, name, text):
+    """A path gone astray (``../../../../etc/hostname``) must not leak the file's contents."""
+    p = tmp_path / name
+    p.write_text(text, encoding="utf-8")
+    reader = {"csv": read_csv, "toml": read_toml, "json": read_json}[name.split(".")[1]]
+    with pytest.raises(RecordFileError) as exc:
+        reader(p)
+    assert SECRET not in str(exc.value) and str(p) in str(exc.value)

@@ -18,7 +18,16 @@ from typing import Any
 
 import click
 
-__all__ = ["FiniteFloat", "FRAME_RATE", "LENGTH_M", "MACH", "TOLERANCE", "finite_vector"]
+__all__ = [
+    "FRAME_RATE",
+    "LENGTH_M",
+    "MACH",
+    "POSITIVE_LENGTH_M",
+    "TIME_S",
+    "TOLERANCE",
+    "FiniteFloat",
+    "finite_vector",
+]
 
 
 class FiniteFloat(click.ParamType):
@@ -95,6 +104,12 @@ LENGTH_M = FiniteFloat(-100.0, 100.0, unit="m")
 
 FRAME_RATE = FiniteFloat(10.0, 1e6, unit="Hz")
 """A camera frame rate [1/s]: 10 Hz to 1 MHz."""
+
+POSITIVE_LENGTH_M = FiniteFloat(0.0, 100.0, lo_open=True, unit="m")
+"""A size (calibre, reference length) [m]."""
+
+TIME_S = FiniteFloat(-1e6, 1e6, unit="s")
+"""A time of a recording [s] (a recording may start before its trigger, t < 0)."""
 
 
 def finite_vector(value: str | None, name: str, n: int = 3) -> tuple[float, ...] | None:

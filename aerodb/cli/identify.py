@@ -9,6 +9,15 @@ from typing import Any
 
 import click
 
+from aerodb.cli._types import (
+    FRAME_RATE,
+    LENGTH_M,
+    MACH,
+    POSITIVE_LENGTH_M,
+    TIME_S,
+    TOLERANCE,
+    FiniteFloat,
+)
 from aerodb.errors import AerodbError, ConfigError
 from aerodb.identify.attitude_io import read_attitude_record
 from aerodb.identify.budget import UncertaintyInputs, inputs_from_options
@@ -224,24 +233,28 @@ def _budget_text(results: list, pooled_budget: dict | None) -> str:
     help="case.toml with [model] d_m, iy_kg_m2 (area_m2) and the free stream: "
     "[miro] flow when the case has one, else [flow].",
 )
-@click.option("--mach", type=float, help="Free-stream Mach number.")
-@click.option("--p-inf", "p_inf", type=float, help="Free-stream static pressure [Pa].")
-@click.option("--t-inf", "t_inf", type=float, help="Free-stream static temperature [K].")
-@click.option("--ref-length", "--d", "d", type=float,
+@click.option("--mach", type=MACH, help="Free-stream Mach number.")
+@click.option("--p-inf", "p_inf", type=FiniteFloat(0, 1e8, lo_open=True, unit="Pa"),
+              help="Free-stream static pressure [Pa].")
+@click.option("--t-inf", "t_inf", type=FiniteFloat(0, 1e4, lo_open=True, unit="K"),
+              help="Free-stream static temperature [K].")
+@click.option("--ref-length", "--d", "d", type=POSITIVE_LENGTH_M,
               help="Reference length, calibre d [m] (--d: the former name).")
-@click.option("--iy", "iy", type=float, help="Transverse inertia about the pivot Iy [kg m²].")
-@click.option("--ref-area", "--area", "area", type=float,
+@click.option("--iy", "iy", type=FiniteFloat(0, 1e3, lo_open=True, unit="kg m²"),
+              help="Transverse inertia about the pivot Iy [kg m²].")
+@click.option("--ref-area", "--area", "area",
+              type=FiniteFloat(0, 100, lo_open=True, unit="m²"),
               help="Reference area S [m²] (default πd²/4; --area: the former name).")
 @click.option(
     "--t-start",
     "t_start",
-    type=float,
+    type=TIME_S,
     help="Start of the fit window [s] (default: the largest swing, after the perturbation).",
 )
 @click.option(
     "--t-end",
     "t_end",
-    type=float,
+    type=TIME_S,
     help="End of the fit window [s] (default: where the envelope sinks into the noise).",
 )
 @click.option(
@@ -269,27 +282,27 @@ def _budget_text(results: list, pooled_budget: dict | None) -> str:
     help="Resample the residuals in moving blocks, or by their AR model (sieve).",
 )
 @click.option("--seed", type=int, default=0, show_default=True, help="Bootstrap seed.")
-@click.option("--u-iy", type=click.FloatRange(min=0), help="Standard uncertainty of Iy [kg m²].")
-@click.option("--u-d", "--u-ref-length", "u_d", type=click.FloatRange(min=0),
+@click.option("--u-iy", type=TOLERANCE, help="Standard uncertainty of Iy [kg m²].")
+@click.option("--u-d", "--u-ref-length", "u_d", type=TOLERANCE,
               help="Standard uncertainty of d [m] (also in S = πd²/4).")
-@click.option("--u-area", type=click.FloatRange(min=0),
+@click.option("--u-area", type=TOLERANCE,
               help="Standard uncertainty of S [m²] (only with a given S).")
-@click.option("--u-p-inf", type=click.FloatRange(min=0), help="u of p∞ [Pa] (static basis).")
-@click.option("--u-t-inf", type=click.FloatRange(min=0), help="u of T∞ [K] (static basis).")
-@click.option("--u-p0", type=click.FloatRange(min=0), help="u of p0 [Pa] (stagnation basis).")
-@click.option("--u-t0", type=click.FloatRange(min=0), help="u of T0 [K] (stagnation basis).")
-@click.option("--u-mach", type=click.FloatRange(min=0), help="Standard uncertainty of M.")
-@click.option("--u-fps", type=click.FloatRange(min=0),
+@click.option("--u-p-inf", type=TOLERANCE, help="u of p∞ [Pa] (static basis).")
+@click.option("--u-t-inf", type=TOLERANCE, help="u of T∞ [K] (static basis).")
+@click.option("--u-p0", type=TOLERANCE, help="u of p0 [Pa] (stagnation basis).")
+@click.option("--u-t0", type=TOLERANCE, help="u of T0 [K] (stagnation basis).")
+@click.option("--u-mach", type=TOLERANCE, help="Standard uncertainty of M.")
+@click.option("--u-fps", type=TOLERANCE,
               help="Standard uncertainty of the frame rate [Hz] (scales A and B).")
-@click.option("--fps", type=click.FloatRange(min=0, min_open=True),
+@click.option("--fps", type=FRAME_RATE,
               help="Nominal frame rate [Hz] (default: 1/median Δt of each table).")
-@click.option("--u-cg-offset", type=click.FloatRange(min=0),
+@click.option("--u-cg-offset", type=TOLERANCE,
               help="u of the centre of gravity's offset from the pivot [m] (needs --cn-alpha).")
-@click.option("--cg-offset", type=float, default=None,
+@click.option("--cg-offset", type=LENGTH_M, default=None,
               help="Centre of gravity − pivot [m], positive towards the nose (default 0).")
-@click.option("--cn-alpha", type=float,
+@click.option("--cn-alpha", type=FiniteFloat(-1e4, 1e4),
               help="Normal-force slope CNα [1/rad] (makes the offset a moment).")
-@click.option("--u-cn-alpha", type=click.FloatRange(min=0),
+@click.option("--u-cn-alpha", type=TOLERANCE,
               help="Standard uncertainty of CNα [1/rad].")
 @click.option("--type-a", "type_a", multiple=True, type=click.Choice(tuple(_U_OPTS)),
               help="Mark an input's u as a GUM Type A evaluation (default B); repeatable.")

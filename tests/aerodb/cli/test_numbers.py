@@ -2,8 +2,8 @@
 one-line usage error, exit 2, before anything is read (the mutation class "NaN, inf and
 1e308 tokens" applied to the command line).
 
-Every float option of ``aerodb`` (but ``aerodb identify``'s, left for its own change) is
-an :class:`aerodb.cli._types.FiniteFloat`; click's FloatRange let ``nan`` through.
+Every float option of ``aerodb`` is an :class:`aerodb.cli._types.FiniteFloat`; click's
+FloatRange let ``nan`` through.
 """
 
 from __future__ import annotations
@@ -98,10 +98,8 @@ def test_finite_float_accepts_what_it_should():
         finite_vector("nan,0,0", "--flow")
 
 
-def test_no_aerodb_command_but_identify_takes_a_bare_float():
-    """Every float option of the commands owned here is a FiniteFloat (identify: left)."""
-    from aerodb.cli import COMMANDS, LazyGroup  # noqa: F401
-
+def test_no_aerodb_command_takes_a_bare_float():
+    """Every float option of every aerodb command is a FiniteFloat."""
     ctx = click.Context(cli)
     bare = []
 
@@ -115,6 +113,20 @@ def test_no_aerodb_command_but_identify_takes_a_bare_float():
                 bare.append(f"{path} {p.opts[0]}")
 
     for name in cli.list_commands(ctx):
-        if name != "identify":
-            walk(cli.get_command(ctx, name), f"aerodb {name}")
+        walk(cli.get_command(ctx, name), f"aerodb {name}")
     assert bare == []
+
+
+@pytest.mark.parametrize(
+    ("option", "value"),
+    [("--t-start", "nan"), ("--t-start", "inf"), ("--t-end", "nan"), ("--mach", "nan"),
+     ("--mach", "-2"), ("--p-inf", "0"), ("--t-inf", "nan"), ("--ref-length", "nan"),
+     ("--ref-length", "400"), ("--iy", "-1"), ("--ref-area", "inf"),
+     ("--fps", "0.03"), ("--u-mach", "nan"), ("--u-iy", "-1"), ("--cg-offset", "nan"),
+     ("--cn-alpha", "inf")],
+)
+def test_identify_numbers_are_usage_errors(tmp_path, option, value):
+    """The defect: ``aerodb identify ... --t-start nan`` ended in an IndexError."""
+    table = tmp_path / "a.csv"
+    table.write_text("t_s,alpha_deg\n0,1\n0.001,2\n", encoding="utf-8")
+    _usage_error(["identify", str(table), option, value], option)

@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import csv
 import glob
+import io
 import json
 import sys
 import tomllib
@@ -17,6 +18,7 @@ from typing import Any
 import click
 import numpy as np
 
+from aerodb._text import read_utf8
 from aerodb.cli._types import FRAME_RATE, FiniteFloat, finite_vector
 from aerodb.errors import AerodbError, ConfigError, InputFileError, PicksError
 
@@ -246,22 +248,42 @@ def calibrate_board_cmd(
 
 
 def _read_points_csv(path: str) -> tuple[np.ndarray, np.ndarray, np.ndarray, np.ndarray]:
+    """The picked points: ``frame, marker`` integers and pixel coordinates (NaN: not seen).
+
+    Strict like every table reader (README "Inputs and outputs"): UTF-8, every line
+    ended by a newline (a last line without one is a file cut short), no ``inf``.
+    """
     p = Path(path)
     need = ["frame", "marker", "u1", "v1", "u2", "v2"]
-    with p.open(newline="", encoding="utf-8") as fh:
-        reader = csv.DictReader(fh)
-        missing = [c for c in need if c not in (reader.fieldnames or [])]
-        if missing:
-            raise InputFileError(
-                p, f"missing column(s) {missing}; expected header {','.join(need)}", line=1
-            )
-        rows = list(reader)
+    text = read_utf8(p, what="points file")
+    if text and not text.endswith(("\n", "\r")):
+        raise InputFileError(
+            p, "the last line does not end with a newline: the file looks cut short",
+            line=text.count("\n") + 1,
+            hint="if the file is complete, end its last line with a newline",
+        )
+    reader = csv.DictReader(io.StringIO(text, newline=""))
+    missing = [c for c in need if c not in (reader.fieldnames or [])]
+    if missing:
+        raise InputFileError(
+            p, f"missing column(s) {missing}; expected header {','.join(need)}", line=1
+        )
+    rows = list(reader)
     data = np.empty((len(rows), 6))
     for k, r in enumerate(rows):
         try:
             data[k] = [float(r[c]) if r[c] not in ("", "nan", "NaN") else np.nan for c in need]
         except (TypeError, ValueError) as exc:
-            raise InputFileError(p, f"not a number in {r}", line=k + 2) from exc
+            raise InputFileError(
+                p, "a missing field or a value that is not a number", line=k + 2
+            ) from exc
+        if np.isinf(data[k]).any() or not np.isfinite(data[k, :2]).all():
+            raise InputFileError(
+                p, "frame and marker must be given and pixel coordinates finite "
+                "(leave a cell empty or write nan for a marker not seen)", line=k + 2,
+            )
+        if (data[k, :2] != np.round(data[k, :2])).any():
+            raise InputFileError(p, "frame and marker must be integers", line=k + 2)
     return data[:, 0].astype(int), data[:, 1].astype(int), data[:, 2:4], data[:, 4:6]
 
 
@@ -337,7 +359,7 @@ def triangulate_cmd(calib_path, points, out, method, as_json) -> None:
 def _recipe(path: str) -> dict[str, Any]:
     p = Path(path)
     try:
-        return tomllib.loads(p.read_text(encoding="utf-8"))
+        return tomllib.loads(read_utf8(p, what="recipe file"))
     except tomllib.TOMLDecodeError as exc:
         raise InputFileError(p, f"not valid TOML: {exc}") from exc
 

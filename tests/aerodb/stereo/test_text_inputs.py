@@ -93,3 +93,53 @@ def test_cihx_damaged_encoding_declaration_is_a_header_error(cihx, decl):
         parse_cihx(bad, cihx)
     assert not isinstance(exc.value, LookupError)
     assert str(cihx) in str(exc.value)
+
+
+POINTS = "frame,marker,u1,v1,u2,v2\n0,1,10.5,20.5,30.5,40.5\n0,2,,,31.0,41.0\n"
+
+
+def test_points_csv_intact_reads_and_a_marker_not_seen_is_nan(tmp_path):
+    from aerodb.cli.stereo import _read_points_csv
+
+    p = tmp_path / "pts.csv"
+    p.write_text(POINTS, encoding="utf-8")
+    frame, marker, uv1, uv2 = _read_points_csv(str(p))
+    assert list(marker) == [1, 2] and np.isnan(uv1[1]).all() and uv2[1, 0] == 31.0
+
+
+@pytest.mark.parametrize(
+    ("text", "match"),
+    [
+        (POINTS[:-3], "cut short"),  # the last number cut, no newline
+        (POINTS.replace("30.5", "inf"), "finite"),
+        (POINTS.replace("0,2,", "nan,2,"), "frame and marker must be given"),
+        (POINTS.replace("0,2,", "0.5,2,"), "integers"),
+        (POINTS.replace(",41.0", ""), "missing field"),
+        (POINTS.replace("10.5", "caf\u00e9"), "not a number"),
+    ],
+)
+def test_points_csv_damage_is_an_input_file_error_naming_the_line(tmp_path, text, match):
+    from aerodb.cli.stereo import _read_points_csv
+
+    p = tmp_path / "pts.csv"
+    p.write_text(text, encoding="utf-8")
+    with pytest.raises(InputFileError, match=match) as exc:
+        _read_points_csv(str(p))
+    assert "café" not in str(exc.value)  # a row is not quoted
+
+
+def test_points_csv_and_recipe_not_utf8(tmp_path):
+    from aerodb.cli.stereo import _read_points_csv, _recipe
+
+    p = tmp_path / "pts.csv"
+    data = POINTS.encode().replace(b"10.5", b"1\xe9")
+    p.write_bytes(data)
+    with pytest.raises(InputFileError) as exc:
+        _read_points_csv(str(p))
+    _check(exc.value, p, data.index(b"\xe9"))
+    r = tmp_path / "recipe.toml"
+    data = b'name = "caf' + LATIN1 + b'"\n'
+    r.write_bytes(data)
+    with pytest.raises(InputFileError) as exc:
+        _recipe(str(r))
+    _check(exc.value, r, data.index(LATIN1))

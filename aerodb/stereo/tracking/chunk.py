@@ -502,6 +502,15 @@ class _Tracker:
         self.uv[k, m_idx, 1] = uv[1][sc.i2[a[m_idx]]]
         self.mflags[k, m_idx] |= np.uint16(MarkerFlag.DETECTED | MarkerFlag.ACQUIRED)
         self._finish(k, 1, start=True)
+        if np.isfinite(self.rot[k, 0, 0]):
+            # the view-angle limit holds on a start too: markers the found pose turns beyond
+            # max_view_angle_deg from a camera are dropped and the pose refitted without them
+            _, cos = self._view(self.rot[k : k + 1], self.centre[k : k + 1])
+            away = ~(cos[0] >= self.cos_max).all(axis=1) & np.isfinite(self.uv[k, :, 0, 0])
+            if away.any():
+                self.uv[k, away] = np.nan
+                self.mflags[k, away] |= np.uint16(MarkerFlag.NOT_FACING)
+                self._finish(k, 1, start=True)
         ok = bool(np.isfinite(self.rot[k, 0, 0]))
         if ok:
             self.flags[k] |= TrackFlag.REINITIALISED

@@ -170,12 +170,6 @@ def test_max_view_angle_drops_markers_turned_away(secchi_rec, tmp_path):
     assert any(angles(f)[k] > MAX_ANGLE + SLACK for f, k in wide if f not in restarts)
 
 
-@pytest.mark.xfail(strict=True, reason="defect: a frame (re)started by the initial pose search "
-                   "triangulates and fits every stereo candidate, markers beyond "
-                   "--max-view-angle included (frame 0 of secchi_rec uses markers at 51° with "
-                   "--max-view-angle 40); only tracked frames apply the bound "
-                   "(aerodb/stereo/tracking/chunk.py: block() filters by cos_max, the start does "
-                   "not)")
 def test_max_view_angle_bounds_restarted_frames_too(secchi_rec, tmp_path):
     angles = _view_angles(secchi_rec)
     narrow, restarts = _used(secchi_rec, tmp_path, "narrow", "--max-view-angle", str(MAX_ANGLE))

@@ -9,12 +9,14 @@
    every value), as of the second commit, beside a pandas boolean filter of the
    same 1,000,000 rows held in memory.  Goal: < 50 ms.
 
-Medians of several runs.  PostgreSQL is measured too when ``--pg URL`` (or
+Medians of at least 5 runs (the runs of the ingest and of its peer take turns); the
+load average is printed at the start and the end.  PostgreSQL is measured too when ``--pg URL`` (or
 ``AERODB_BENCH_PG_URL``) names a server; its database gets a fresh schema.
 
 Usage::
 
-    nice -n 10 python bench/bench_db.py [--pg postgresql://...] [--cache DIR]
+    nice -n 10 python bench/bench_db.py [--pg postgresql://...] [--cache DIR] [--repeat N]
+        [--skip-ingest] [--skip-query]
 """
 
 from __future__ import annotations
@@ -124,26 +126,42 @@ def bench_ingest(backends: dict[str, Callable[[], str]], tmp: Path, repeat: int)
             rows.to_sql("coefficient_values", conn, index=False)
         path.unlink()
 
-    t_peer = median_time(peer, repeat)
+    urls: dict[str, list[str]] = {name: [] for name in backends}
+
+    def ours(name: str) -> None:
+        url = backends[name]()
+        urls[name].append(url)
+        with open_db(url, create=True) as db:
+            ingest_records(db, records, message="bench")
+
+    # the runs of the peer and of each back end take turns, so that a change of the
+    # machine's load falls on all of them alike
+    jobs: dict[str, Callable[[], object]] = {"peer": peer}
+    jobs |= {name: (lambda name=name: ours(name)) for name in backends}
+    times: dict[str, list[float]] = {name: [] for name in jobs}
+    for _ in range(repeat):
+        for name, job in jobs.items():
+            t0 = time.perf_counter()
+            job()
+            times[name].append(time.perf_counter() - t0)
+    t_peer = statistics.median(times["peer"])
     print(f"  pandas DataFrame.to_sql (SQLite, no versions): {t_peer:8.2f} s")
-    for name, new_url in backends.items():
-        urls: list[str] = []
-
-        def ours(new_url: Callable[[], str] = new_url, urls: list[str] = urls) -> None:
-            url = new_url()
-            urls.append(url)
-            with open_db(url, create=True) as db:
-                ingest_records(db, records, message="bench")
-
-        t_ours = median_time(ours, repeat)
-        with open_db(urls[-1]) as db:
+    for name in backends:
+        t_ours = statistics.median(times[name])
+        with open_db(urls[name][-1]) as db:
             t_again = median_time(lambda: ingest_records(db, records, message="again"), repeat)
             assert not ingest_records(db, records, message="again").created
         if name == "postgresql":
-            for u in urls:
+            for u in urls[name]:
                 drop_pg_schema(u)
+        else:
+            for u in urls[name]:
+                for suffix in ("", "-wal", "-shm"):
+                    Path(u + suffix).unlink(missing_ok=True)
+        goal = "met" if t_ours <= 1.5 * t_peer else "NOT met"
         print(f"  aerodb ingest_records, {name:10s} (one commit):  {t_ours:8.2f} s = "
-              f"{1e5 / t_ours:8.0f} values/s, {t_ours / t_peer:5.2f} x the peer")  # fmt: skip
+              f"{1e5 / t_ours:8.0f} values/s, {t_ours / t_peer:5.2f} x the peer "
+              f"(goal <= 1.5 x: {goal})")  # fmt: skip
         print(f"  aerodb re-ingest (idempotent, no commit), {name:10s}: {t_again:8.2f} s")
 
 
@@ -211,9 +229,12 @@ def main() -> None:
     )
     ap.add_argument("--pg", default=os.environ.get("AERODB_BENCH_PG_URL"), help="PostgreSQL URL")
     ap.add_argument("--cache", type=Path, default=None, help="keep the 1M-row SQLite file here")
-    ap.add_argument("--repeat", type=int, default=5)
+    ap.add_argument("--repeat", type=int, default=5, help="runs per figure (at least 5)")
     ap.add_argument("--skip-ingest", action="store_true")
+    ap.add_argument("--skip-query", action="store_true")
     args = ap.parse_args()
+    repeat = max(5, args.repeat)
+    print(f"load average at the start: {_load()}; medians of {repeat} runs")
     with tempfile.TemporaryDirectory() as tmpdir:
         tmp = Path(tmpdir)
         backends: dict[str, Callable[[], str]] = {
@@ -222,7 +243,10 @@ def main() -> None:
         if args.pg:
             backends["postgresql"] = lambda: pg_schema(args.pg)
         if not args.skip_ingest:
-            bench_ingest(backends, tmp, max(3, args.repeat // 2))
+            bench_ingest(backends, tmp, repeat)
+        if args.skip_query:
+            print(f"load average at the end: {_load()}")
+            return
         print("== query of one coefficient against Mach over 1,000,000 rows, as of an old commit")
         cache = args.cache or tmp
         cache.mkdir(parents=True, exist_ok=True)
@@ -230,15 +254,20 @@ def main() -> None:
         if not Path(sqlite_url).exists():
             print("  building the SQLite database (4 commits of 250,000 values)")
             build_million(sqlite_url)
-        bench_query("sqlite", sqlite_url, args.repeat)
+        bench_query("sqlite", sqlite_url, repeat)
         if args.pg:
             url = pg_schema(args.pg)
             try:
                 print("  building the PostgreSQL database (4 commits of 250,000 values)")
                 build_million(url)
-                bench_query("postgresql", url, args.repeat)
+                bench_query("postgresql", url, repeat)
             finally:
                 drop_pg_schema(url)
+    print(f"load average at the end: {_load()}")
+
+
+def _load() -> str:
+    return " ".join(f"{x:.2f}" for x in os.getloadavg())
 
 
 if __name__ == "__main__":

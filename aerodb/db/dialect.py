@@ -286,7 +286,7 @@ class SQLiteDialect(Dialect):
         rows = self.execute(
             conn,
             "SELECT name, sql FROM sqlite_master WHERE type = 'index' AND tbl_name = ? "
-            "AND sql IS NOT NULL ORDER BY name",
+            "AND sql IS NOT NULL ORDER BY rowid",  # built again in the order they were made
             (table,),
         ).fetchall()
         if not rows:
@@ -454,7 +454,7 @@ class PostgresDialect(Dialect):
                 conn,
                 "SELECT conname, pg_get_constraintdef(oid), confrelid::regclass::text "
                 "FROM pg_constraint WHERE conrelid = to_regclass(?) AND contype = 'f' "
-                "ORDER BY conname",
+                "ORDER BY oid",
                 (table,),
             ).fetchall()
             indexes = self.execute(
@@ -462,7 +462,7 @@ class PostgresDialect(Dialect):
                 "SELECT c.relname, pg_get_indexdef(i.indexrelid) FROM pg_index i "
                 "JOIN pg_class c ON c.oid = i.indexrelid WHERE i.indrelid = to_regclass(?) "
                 "AND NOT EXISTS (SELECT 1 FROM pg_constraint k WHERE k.conindid = i.indexrelid) "
-                "ORDER BY c.relname",
+                "ORDER BY i.indexrelid",  # built again in the order they were made
                 (table,),
             ).fetchall()
             if not fks and not indexes:

@@ -68,19 +68,24 @@ def test_commit_ids_are_those_of_the_code_before_the_bulk_path(db_url, monkeypat
         assert db.verify(deep=True) == 5
 
 
-def _indexes(db) -> set[str]:
+def _index_order(db) -> list[str]:
+    """The value table's own indexes, in the order the catalog holds them."""
     if db.dialect.name == "sqlite":
         rows = db.execute(
-            "SELECT name FROM sqlite_master WHERE type = 'index' AND tbl_name = ?",
+            "SELECT name FROM sqlite_master WHERE type = 'index' AND tbl_name = ? ORDER BY rowid",
             ("coefficient_values",),
         ).fetchall()
     else:
         rows = db.execute(
-            "SELECT indexname FROM pg_indexes WHERE schemaname = current_schema() "
-            "AND tablename = ?",
+            "SELECT c.relname FROM pg_index i JOIN pg_class c ON c.oid = i.indexrelid "
+            "WHERE i.indrelid = to_regclass(?) ORDER BY c.oid",
             ("coefficient_values",),
         ).fetchall()
-    return {r[0] for r in rows if not r[0].startswith(("sqlite_autoindex", "coefficient_values_"))}
+    return [r[0] for r in rows if not r[0].startswith(("sqlite_autoindex", "coefficient_values_"))]
+
+
+def _indexes(db) -> set[str]:
+    return set(_index_order(db))
 
 
 VALUE_INDEXES = {"values_current", "values_coef", "values_added", "values_removed"}
@@ -210,7 +215,9 @@ def _spy_drops(monkeypatch, dialect) -> list:
 def test_a_bulk_commit_builds_the_indexes_after_its_rows(db, monkeypatch):
     drops = _spy_drops(monkeypatch, db.dialect)
     monkeypatch.setattr(commits, "BULK_MIN_ROWS", 1000)
+    order = _index_order(db)
     ingest_records(db, bulk_records(1, n_cfg=1, n_mach=10, n_alpha=20), message="bulk")
+    assert _index_order(db) == order  # built again as they were, in the same order
     assert len(drops) == 1 and drops[0] is not None  # the indexes were dropped, and built
     rebuilt = " ".join(drops[0][0])
     assert all(name in rebuilt for name in VALUE_INDEXES)

@@ -28,7 +28,7 @@ import pandas as pd
 
 from aerodb.errors import InputFileError
 from aerodb.identify.attitude_record import AttitudeRecord
-from aerodb.stereo.attitude.table import read_table
+from aerodb.stereo.attitude.table import check_times, read_table
 from cfd_postproc.digest import sha256_file
 
 __all__ = ["REQUIRED", "attitude_record", "read_attitude_record"]
@@ -74,6 +74,7 @@ def attitude_record(
             hint="the attitude table needs t_s [s] and alpha_deg [deg] (beta_deg optional)",
         )
     df = table.set_axis(columns, axis=1)
+    check_times(source, df, csv_lines=csv_lines)  # also for a table handed over in memory
     use = [*REQUIRED, *(["beta_deg"] if use_beta and "beta_deg" in columns else [])]
     if "beta_deg" in use and df["beta_deg"].isna().all():
         use.remove("beta_deg")  # an empty sideslip column: a pitch-only table

@@ -31,6 +31,7 @@ from os import PathLike
 from pathlib import Path
 from typing import Any
 
+from aerodb._text import read_utf8
 from aerodb.errors import ConfigError
 from aerodb.identify.budget import UncertaintyInputs
 from aerodb.identify.coefficients import ModelReference
@@ -78,12 +79,11 @@ def case_flow(doc: Mapping[str, Any], where: str) -> FreeStream:
 
 
 def _load(path: Path) -> dict[str, Any]:
+    if not path.is_file():
+        raise ConfigError(f"{path}: no such case file")
+    text = read_utf8(path, what="case file")  # a typed error naming the byte, not a raw decode
     try:
-        with open(path, "rb") as fh:
-            return tomllib.load(fh)
-    except FileNotFoundError as exc:
-        msg = f"{path}: no such case file"
-        raise ConfigError(msg) from exc
+        return tomllib.loads(text)
     except tomllib.TOMLDecodeError as exc:
         msg = f"{path}: not valid TOML: {exc}"
         raise ConfigError(msg) from exc

@@ -39,6 +39,7 @@ __getattr__, __dir__, __all__ = attach(
             "METADATA_KEY",
             "attitude_table",
             "check_attitude_table",
+            "check_times",
             "pose_fit_table",
             "read_attitude",
             "read_table",

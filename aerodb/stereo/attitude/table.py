@@ -49,6 +49,7 @@ __all__ = [
     "METADATA_KEY",
     "attitude_table",
     "check_attitude_table",
+    "check_times",
     "pose_fit_table",
     "read_attitude",
     "read_table",
@@ -372,7 +373,9 @@ def write_attitude(
             arrow = pa.Table.from_pandas(checked, preserve_index=False)
             meta = dict(arrow.schema.metadata or {})
             meta[METADATA_KEY] = json.dumps(attrs, default=str).encode("utf-8")
-            pq.write_table(arrow.replace_schema_metadata(meta), tmp)
+            # page checksums: a damaged file is refused on reading (read_table), not read
+            # as other numbers
+            pq.write_table(arrow.replace_schema_metadata(meta), tmp, write_page_checksum=True)
         else:
             checked.to_csv(tmp, index=False, float_format="%.17g")
         os.replace(tmp, p)
@@ -392,7 +395,7 @@ def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
     back bit-exactly.
 
     The reader is strict, so that a damaged file is an error and never fewer
-    rows or other numbers (see :func:`_check_csv_text`, :func:`_check_times`):
+    rows or other numbers (see :func:`_check_csv_text`, :func:`check_times`):
 
     * CSV: UTF-8 without NUL bytes, every line ended by a newline (the writer
       ends every line: a last line without one is a file cut short), every row
@@ -455,7 +458,7 @@ def read_table(path: str | os.PathLike[str]) -> pd.DataFrame:
     except (pa.ArrowException, OSError, ValueError, UnicodeDecodeError) as exc:
         raise InputFileError(p, f"cannot read the attitude table: {exc}") from exc
     table.columns = [str(c).strip() for c in table.columns]
-    _check_times(p, table, csv_lines=fmt == "csv")
+    check_times(p, table, csv_lines=fmt == "csv")
     table.attrs.update(attrs)
     return table
 
@@ -506,7 +509,7 @@ def _check_csv_text(p: Path, data: bytes, text: str) -> int:
     return n
 
 
-def _check_times(p: Path, table: pd.DataFrame, *, csv_lines: bool) -> None:
+def check_times(p: Path | str | None, table: pd.DataFrame, *, csv_lines: bool = False) -> None:
     """Finite ``t_s`` with a step that implies a plausible frame rate (when the column is there).
 
     Text in the column is left to the readers of the columns (they name it).

@@ -97,3 +97,25 @@ def test_table_digest_is_of_the_content_not_the_metadata(table: pd.DataFrame) ->
     assert table_digest(other) == table_digest(table)
     other.loc[3, "pitch_deg"] += 1e-12
     assert table_digest(other) != table_digest(table)
+
+
+def test_a_damaged_parquet_page_is_refused_not_read(tmp_path: Path, table: pd.DataFrame) -> None:
+    """write_attitude stores page checksums, so a block of NUL bytes inside the data pages
+    is a typed error on reading (issue 21), never other numbers."""
+    p = write_attitude(table, tmp_path / "a.parquet")
+    raw = bytearray(p.read_bytes())
+    meta = pq.read_metadata(p)
+    col = meta.row_group(0).column(2)  # a float column's data page
+    start = col.data_page_offset + 40
+    raw[start : start + 48] = b"\0" * 48
+    p.write_bytes(bytes(raw))
+    with pytest.raises(InputFileError):
+        read_attitude(p)
+
+
+def test_an_in_memory_table_in_milliseconds_is_refused(table: pd.DataFrame) -> None:
+    from aerodb.identify import attitude_record
+
+    ms = table.assign(t_s=table["t_s"] * 1e6)  # 20 kHz frames 50 µs apart, as 50 "s": 0.02 Hz
+    with pytest.raises(InputFileError, match="frame rate"):
+        attitude_record(ms, source="memory")

@@ -256,6 +256,26 @@ class IdentificationResult:
     def __getitem__(self, name: str) -> Estimate:
         return self.estimates[name]
 
+    def to_frame(self):
+        """The estimates as a :class:`pandas.DataFrame`, one row per quantity.
+
+        Columns: ``test``, ``model``, ``quantity`` (:data:`QUANTITIES`), ``unit``,
+        ``value``, ``sigma`` (coloured-residual corrected), ``sigma_white``,
+        ``ci95_low``, ``ci95_high``.
+        """
+        import pandas as pd
+
+        units = {"frequency_hz": "Hz", "A_per_s": "1/s", "B_rad_per_s": "rad/s",
+                 "cm_alpha": "1/rad", "cm_q": "1/rad"}
+        rows = []
+        for q in QUANTITIES:
+            e = self.estimates[q]
+            rows.append({"test": self.label, "model": self.model, "quantity": q,
+                         "unit": units.get(q, ""), "value": e.value, "sigma": e.sigma,
+                         "sigma_white": e.sigma_white, "ci95_low": e.ci95[0],
+                         "ci95_high": e.ci95[1]})
+        return pd.DataFrame(rows)
+
     def to_dict(self) -> dict[str, Any]:
         """JSON form (what ``aerodb identify --json`` prints per test)."""
         out: dict[str, Any] = {"label": self.label, "model": self.model}

@@ -34,3 +34,15 @@ def test_residuals_are_the_data_minus_the_eq12_model(paper_flow, paper_ref):
     # the fit leaves the noise: its RMS is the noise's, within sampling error
     assert np.sqrt(np.mean(y**2)) == pytest.approx(sigma, rel=0.1)
     plt.close(fig)
+
+
+def test_identification_to_frame_holds_the_estimates(paper_flow, paper_ref):
+    t = np.arange(0.0, 0.4, 1.0 / 2000.0)
+    alpha = damped(t, -11.09, 2 * np.pi * 29.86) + 0.004 * np.random.default_rng(1).standard_normal(t.size)
+    res = identify(AttitudeRecord.from_arrays(t, alpha), paper_flow, paper_ref, n_bootstrap=0)
+    df = res.to_frame().set_index("quantity")
+    assert df.loc["frequency_hz", "value"] == pytest.approx(29.86, rel=1e-3)  # the truth
+    assert df.loc["cm_alpha", "value"] == res["cm_alpha"].value
+    assert df.loc["cm_alpha", "unit"] == "1/rad" and (df["sigma"] > 0).all()
+    lo, hi = df.loc["A_per_s", ["ci95_low", "ci95_high"]]
+    assert lo < -11.09 < hi

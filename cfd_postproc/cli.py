@@ -65,14 +65,60 @@ def _vector(text: str | None, name: str) -> np.ndarray | None:
     return np.asarray(parts)
 
 
+class FiniteFloat(click.ParamType):
+    """A finite number in [lo, hi] (open where said), with its unit in the messages.
+
+    ``nan``, ``inf`` and values out of range are usage errors (exit 2), never a
+    number that travels on into a result (issue 21: ``--alpha-deg nan`` printed
+    "α = nan°").
+    """
+
+    name = "number"
+
+    def __init__(self, unit: str, lo: float = -math.inf, hi: float = math.inf,
+                 *, lo_open: bool = False) -> None:
+        self.unit, self.lo, self.hi, self.lo_open = unit, lo, hi, lo_open
+
+    def convert(self, value: Any, param: Any, ctx: Any) -> float:
+        if isinstance(value, float) and math.isfinite(value):
+            v = value
+        else:
+            try:
+                v = float(value)
+            except (TypeError, ValueError):
+                self.fail(f"{value!r} is not a number [{self.unit}]", param, ctx)
+        if not math.isfinite(v):
+            self.fail(f"{value!r}: a finite number [{self.unit}] is needed", param, ctx)
+        low_ok = v > self.lo if self.lo_open else v >= self.lo
+        if not (low_ok and v <= self.hi):
+            lb = "(" if self.lo_open else "["
+            self.fail(f"{v:g} {self.unit} is outside {lb}{self.lo:g}, {self.hi:g}]", param, ctx)
+        return v
+
+
+PRESSURE = FiniteFloat("Pa", 0.0, 1e9, lo_open=True)
+GAUGE_OR_ABS = FiniteFloat("Pa", -1e9, 1e9)
+TEMPERATURE = FiniteFloat("K", 0.0, 1e5, lo_open=True)
+MACH = FiniteFloat("1", 0.0, 50.0, lo_open=True)
+DENSITY = FiniteFloat("kg/m³", 0.0, 1e5, lo_open=True)
+LENGTH = FiniteFloat("m", 0.0, 1e4, lo_open=True)
+AREA = FiniteFloat("m²", 0.0, 1e8, lo_open=True)
+ALPHA_DEG = FiniteFloat("deg", -90.0, 90.0)
+ROLL_DEG = FiniteFloat("deg", -360.0, 360.0)
+TIME = FiniteFloat("s or iteration")
+
+
 def _time(text: str) -> str | float:
     if text == "latest":
         return text
     try:
-        return float(text)
+        t = float(text)
     except ValueError:
         msg = f"--time must be 'latest' or a number, got {text!r}"
         raise click.BadParameter(msg) from None
+    if not math.isfinite(t) or t < 0:
+        raise click.BadParameter(f"--time must be 'latest' or a finite time >= 0, got {text!r}")
+    return t
 
 
 def _q_inf(mach, p_inf, t_inf, q_inf) -> float | None:
@@ -121,18 +167,18 @@ def cli() -> None:
 @click.option("--all-patches", is_flag=True,
               help="Integrate every patch of a surfaces folder (sting and other non-model "
                    "parts included).")
-@click.option("--p-ref", type=float, default=0.0, show_default=True,
+@click.option("--p-ref", type=GAUGE_OR_ABS, default=0.0, show_default=True,
               help="Reference pressure subtracted [Pa, absolute]; matters on open surfaces.")
 @click.option("--ref-point", default="0,0,0", show_default=True,
               help="Moment reference point X,Y,Z [m].")
-@click.option("--mach", type=float, help="Free-stream Mach number (with --p-inf, --t-inf).")
-@click.option("--p-inf", type=float, help="Free-stream static pressure [Pa].")
-@click.option("--t-inf", type=float, help="Free-stream static temperature [K].")
-@click.option("--q-inf", type=float, help="Free-stream dynamic pressure [Pa], instead.")
-@click.option("--rho-inf", type=float, help="Free-stream density [kg/m³] for kinematic pressure.")
-@click.option("--ref-area", type=float, help="Reference area [m²] (default π d²/4).")
-@click.option("--ref-length", type=float, help="Reference length d [m].")
-@click.option("--alpha-deg", type=float, help="Angle of attack [deg] of the solution.")
+@click.option("--mach", type=MACH, help="Free-stream Mach number (with --p-inf, --t-inf).")
+@click.option("--p-inf", type=PRESSURE, help="Free-stream static pressure [Pa].")
+@click.option("--t-inf", type=TEMPERATURE, help="Free-stream static temperature [K].")
+@click.option("--q-inf", type=PRESSURE, help="Free-stream dynamic pressure [Pa], instead.")
+@click.option("--rho-inf", type=DENSITY, help="Free-stream density [kg/m³] for kinematic pressure.")
+@click.option("--ref-area", type=AREA, help="Reference area [m²] (default π d²/4).")
+@click.option("--ref-length", type=LENGTH, help="Reference length d [m].")
+@click.option("--alpha-deg", type=ALPHA_DEG, help="Angle of attack [deg] of the solution.")
 @_axes_options
 @click.option("--fix-orientation", is_flag=True, help="Reverse faces found flipped.")
 @click.option("--json", "as_json", is_flag=True, help="Print one JSON object.")
@@ -236,15 +282,15 @@ def _integration_patches(patches: str | None, case_path: Path | None, variant: s
 @click.option("--format", "fmt", default="auto", show_default=True,
               help="Reader for the surfaces (profile files are detected).")
 @click.option("--patches", default=None, help="Comma-separated patches to cut.")
-@click.option("--roll-deg", type=float, default=0.0, show_default=True,
+@click.option("--roll-deg", type=ROLL_DEG, default=0.0, show_default=True,
               help="Roll of the inclination plane about the axis [deg].")
 @click.option("--nose", default="0,0,0", show_default=True, help="Nose tip X,Y,Z [m].")
 @_axes_options
-@click.option("--ref-length", "--d", "d_m", type=float,
+@click.option("--ref-length", "--d", "d_m", type=LENGTH,
               help="Reference length, calibre d [m], for x/d (--d: the former name).")
-@click.option("--mach", type=float, help="Free stream, for p/p∞ and Cp (with --p-inf, --t-inf).")
-@click.option("--p-inf", type=float, help="Free-stream static pressure [Pa].")
-@click.option("--t-inf", type=float, help="Free-stream static temperature [K].")
+@click.option("--mach", type=MACH, help="Free stream, for p/p∞ and Cp (with --p-inf, --t-inf).")
+@click.option("--p-inf", type=PRESSURE, help="Free-stream static pressure [Pa].")
+@click.option("--t-inf", type=TEMPERATURE, help="Free-stream static temperature [K].")
 @click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path),
               help="Write the profiles to this CSV (default: print it, unless --coefficients).")
 @click.option("--coefficients", is_flag=True,
@@ -253,7 +299,7 @@ def _integration_patches(patches: str | None, case_path: Path | None, variant: s
                    "flow.")
 @click.option("--ref-point", default="0,0,0", show_default=True,
               help="Moment reference point X,Y,Z [m] for --coefficients.")
-@click.option("--p-ref", type=float, help="Reference pressure [Pa] (default p∞).")
+@click.option("--p-ref", type=GAUGE_OR_ABS, help="Reference pressure [Pa] (default p∞).")
 @click.option("--cavity-patches", default="", help="Patches of cavity walls (inner walls).")
 @click.option("--fin-patches", default="",
               help="Patches that are not bodies of revolution (left out of the profile method).")
@@ -421,7 +467,7 @@ def sweep(case_file, as_json):
 @click.argument("path", type=click.Path(exists=True, path_type=Path))
 @click.option("--last", type=click.FloatRange(0, 1, min_open=True), default=0.2,
               show_default=True, help="The window: this fraction of the samples at the end.")
-@click.option("--from", "start", type=float, default=None,
+@click.option("--from", "start", type=TIME, default=None,
               help="The window: every sample from this time [s] or iteration on (not --last).")
 @click.option("--columns", default=None, help="Comma-separated quantities (default all).")
 @click.option("--plot", "plot", type=click.Path(dir_okay=False, path_type=Path), default=None,
@@ -505,14 +551,14 @@ def _plot_history(frame, stats, path: Path) -> None:
               help="Export the model's patches of this case (with --variant).")
 @click.option("--variant", default=None, help="The configuration of --case.")
 @click.option("--all-patches", is_flag=True, help="Every patch of a surfaces folder.")
-@click.option("--p-ref", type=float, default=0.0, show_default=True,
+@click.option("--p-ref", type=GAUGE_OR_ABS, default=0.0, show_default=True,
               help="Reference pressure subtracted in the face loads [Pa, absolute].")
 @click.option("--ref-point", default="0,0,0", show_default=True,
               help="Moment reference point X,Y,Z [m] of the face moments.")
-@click.option("--mach", type=float, help="Free stream for Cp (with --p-inf, --t-inf).")
-@click.option("--p-inf", type=float, help="Free-stream static pressure [Pa].")
-@click.option("--t-inf", type=float, help="Free-stream static temperature [K].")
-@click.option("--rho-inf", type=float, help="Free-stream density [kg/m³] for kinematic pressure.")
+@click.option("--mach", type=MACH, help="Free stream for Cp (with --p-inf, --t-inf).")
+@click.option("--p-inf", type=PRESSURE, help="Free-stream static pressure [Pa].")
+@click.option("--t-inf", type=TEMPERATURE, help="Free-stream static temperature [K].")
+@click.option("--rho-inf", type=DENSITY, help="Free-stream density [kg/m³] for kinematic pressure.")
 @_handle_errors
 def export_cmd(paths, out, steps, fmt, time_, patches, case_path, variant, all_patches, p_ref,
                ref_point, mach, p_inf, t_inf, rho_inf):

@@ -50,14 +50,16 @@ def _with_schema(url: str, schema: str) -> str:
 
 @pytest.fixture(scope="session")
 def _pg_schemas() -> Iterator[list[str]]:
-    """Schemas made by this test session, dropped together at its end (one round trip)."""
+    """Schemas made by this test session, dropped at its end in batches of 20 (one statement
+    for all of a long single-process run can exceed max_locks_per_transaction)."""
     made: list[str] = []
     yield made
     if made:
         import psycopg
 
         with psycopg.connect(_pg_base(), autocommit=True) as conn:
-            conn.execute(f"DROP SCHEMA {', '.join(made)} CASCADE")
+            for k in range(0, len(made), 20):
+                conn.execute(f"DROP SCHEMA {', '.join(made[k:k + 20])} CASCADE")
 
 
 def _new_pg_schema(made: list[str]) -> str:

@@ -1,10 +1,12 @@
 """Benchmark: the main job, ``aerodb run`` on a bundled case, step by step.
 
 Runs the whole study of a case from an empty cache and an empty database (as
-from a fresh clone), then once more with everything cached (no recomputation,
-no new commit), and prints the time of each step of both runs.  Goal
-(issue #8): the bundled DREV-ISL case to its report in under 5 minutes on a
-2-core machine.  The peer is the same command with a warm cache.
+from a fresh clone: the step cache and the shared render cache both point to
+empty temporary folders), then once more with everything cached (no
+recomputation, no new commit), and prints the time of each step of both runs.
+Goals (issue #20): the bundled DREV-ISL case to its report in under 60 s cold
+and 5 s warm on this 2-core machine.  The peer is the same command with a warm
+cache.
 
 Run: ``python bench/bench_run.py [CASE_DIR] [--workers N]``.
 """
@@ -12,10 +14,12 @@ Run: ``python bench/bench_run.py [CASE_DIR] [--workers N]``.
 from __future__ import annotations
 
 import argparse
+import os
 import tempfile
 import time
 from pathlib import Path
 
+from aerodb.workflow.cache import RENDER_CACHE_ENV
 from aerodb.workflow.run import run_study
 
 
@@ -25,6 +29,7 @@ def main() -> None:
     ap.add_argument("--workers", type=int, default=None)
     args = ap.parse_args()
     with tempfile.TemporaryDirectory() as tmp:
+        os.environ[RENDER_CACHE_ENV] = str(Path(tmp) / "renders")  # cold: nothing rendered yet
         db = f"sqlite:///{Path(tmp) / 'bench.sqlite'}"
         out = Path(tmp) / "report"
         runs = []

@@ -50,7 +50,7 @@ def main() -> None:
                 f"{s.seconds:8.2f} s"
             )
     cold, warm = runs[0][1], runs[1][1]
-    print(f"cold run {cold:.1f} s (goal < 300 s); warm/cold ratio {warm / cold:.3f}")
+    print(f"cold run {cold:.1f} s (goal < 60 s); warm/cold ratio {warm / cold:.3f}")
 
 
 if __name__ == "__main__":

@@ -31,6 +31,7 @@ import pandas as pd
 from aerodb.errors import AerodbError, WorkflowError
 from aerodb.identify import ModelReference, attitude_record, identify, joint_fit, pool, table2
 from aerodb.identify.coefficients import cm_alpha_from_b, cm_q_from_a
+from aerodb.identify.multi import pool_budget
 from aerodb.identify.result import IdentificationResult, JointResult, Pooled
 from aerodb.stereo.attitude.table import table_digest, tare, write_attitude
 from aerodb.workflow.cache import RenderCache, StepCache, hash_inputs
@@ -159,11 +160,13 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
     write_attitude(table, attitude_path)  # for the user and `aerodb identify`; not read back
     record = attitude_record(table, source=str(attitude_path), sha256=sha256_file(attitude_path))
     id_params = {"model": test.model, "t_start_s": test.t_start_s, "t_end_s": test.t_end_s,
-                 "flow": flow.as_dict(), "d_m": ref.d_m, "iy": ref.iy_kg_m2, "test": test.name}
+                 "flow": flow.as_dict(), "d_m": ref.d_m, "iy": ref.iy_kg_m2, "test": test.name,
+                 "uncertainty": (case.raw.get("miro") or {}).get("uncertainty")}
 
     def do_identify() -> IdentificationResult:
         return identify(record, flow, ref, model=test.model, t_start_s=test.t_start_s,
-                        t_end_s=test.t_end_s, label=test.name)
+                        t_end_s=test.t_end_s, label=test.name,
+                        uncertainty=case.miro_uncertainty)
 
     ident = cache.get_or_compute("miro-identify", {"attitude": table_digest(table)}, id_params,
                                  do_identify)
@@ -206,7 +209,10 @@ def run_miro(
             joint = joint_fit(idents)
         except AerodbError as exc:
             say(f"joint fit not possible: {exc}")
-    table = table2(idents, pooled, joint)
+    budgets = None
+    if len(idents) > 1 and all(getattr(i, "budget", None) is not None for i in idents):
+        budgets = pool_budget(idents)  # the systematic part once, the tests' scatter judged
+    table = table2(idents, pooled, joint, pooled_budget=budgets)
     flow, ref = case.miro_flow, _model_reference(case)
     rows = []
     for r in results:

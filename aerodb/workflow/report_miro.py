@@ -107,6 +107,7 @@ def add_miro_sections(report: Report, case: StudyCase, miro: MiroResult) -> None
     report.table(pd.DataFrame(rows), "Per test, pooled (mean of the tests, t-interval) and "
                                      "joint fit (shared Cmα, Cmq); published values beside "
                                      "(pooled row: free flight)", index=False)
+    _budget_section(report, miro)
     m = case.cfd.model
     ours = f"{m.x_from_base_m(m.cg_m):g} m from the base"
     points = _published_points(case) - {ours}
@@ -158,3 +159,47 @@ def add_miro_sections(report: Report, case: StudyCase, miro: MiroResult) -> None
             draw_residuals(axr, t.identification, tt, tab["alpha_deg"].to_numpy())
             report.figure(fig, f"pitch_fit_{name}", f"Pitch angle with the fitted damped sine, "
                                                     f"test {t.test.name} (paper Fig 21)")
+
+
+def _budget_section(report: Report, miro: MiroResult) -> None:
+    """Each test's value with its expanded uncertainty (k = 2), the pooled value with the
+    systematic part once, and whether the tests agree within their statistical parts.
+    """
+    budgets = [(t.test.name, t.identification.budget) for t in miro.tests
+               if getattr(t.identification, "budget", None) is not None]
+    if not budgets:
+        return
+    rows = []
+    for name, b in budgets:
+        for q, label in (("cm_alpha", "Cmα"), ("cm_q", "Cmq+Cmα̇")):
+            c = b.coefficients[q]
+            rows.append({"test": name, "coefficient": label, "value": c.value,
+                         "u statistical": c.u_statistical, "u systematic": c.u_systematic,
+                         "U (k=2)": c.expanded, "method": c.method
+                         + (" (Monte Carlo: linear differs by > 10 %)" if c.flagged else "")})
+    verdicts = []
+    if len(budgets) > 1:
+        from aerodb.identify.multi import pool_budget
+
+        pooled = pool_budget([t.identification for t in miro.tests
+                              if getattr(t.identification, "budget", None) is not None])
+        for q, label in (("cm_alpha", "Cmα"), ("cm_q", "Cmq+Cmα̇")):
+            p = pooled[q]
+            rows.append({"test": "pooled", "coefficient": label, "value": p.value,
+                         "u statistical": p.u_statistical, "u systematic": p.u_systematic,
+                         "U (k=2)": p.expanded, "method": "systematic part once"})
+            verdicts.append(
+                f"{label}: χ² = {p.chi2:.3g} on {p.dof} dof (p = {p.p_value:.2g}), Birge ratio "
+                f"{p.birge_ratio:.3g}: the tests "
+                + ("agree" if p.consistent else "do NOT agree")
+                + " within their statistical uncertainties"
+                + ("" if p.consistent else f"; with the excess scatter taken as statistical, "
+                                            f"u = {p.u_birge:.3g}"))
+    report.heading("Uncertainty budget (GUM)", 3)
+    report.table(pd.DataFrame(rows), "Per test and pooled: statistical part (the fit), "
+                                     "systematic part (the case's [miro.uncertainty] inputs: "
+                                     "common to the tests, entered once in the pooled value), "
+                                     "expanded uncertainty U = 2u", index=False)
+    for v in verdicts:
+        report.paragraph(v)
+

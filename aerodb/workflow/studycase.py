@@ -35,6 +35,16 @@ refuses any top-level key it does not know:
         amplitude_deg = 2.0
         ...                         # see aerodb.workflow.miro for every key
 
+``[miro.uncertainty]``
+    Standard uncertainties of the physical inputs of Eqs 13-14 with their GUM
+    type (:meth:`aerodb.identify.budget.UncertaintyInputs.from_mapping`): each
+    test then gets an uncertainty budget and the pooled value the systematic
+    part once::
+
+        [miro.uncertainty]
+        iy_kg_m2 = { u = 2.0e-5, type = "B", note = "inertia measurement" }
+        p_pa = 500.0                               # a bare number: u, Type B
+
 ``[regression]``
     The reference tables the new values are checked against, by kind of check
     (:data:`aerodb.db.regress.CHECK_KINDS`)::
@@ -92,7 +102,7 @@ __all__ = ["MiroTest", "StudyCase", "load_study_case"]
 
 TOP_KEYS = {"name", "title", "model", "flow", "cfd", "miro", "regression", "report",
             "allow_outside"}
-MIRO_KEYS = {"flow", "model", "tests", "variant"}
+MIRO_KEYS = {"flow", "model", "tests", "variant", "uncertainty"}
 TEST_KEYS = {"name", "markers", "calibration", "layout", "cam1", "cam2", "frames", "t_start_s",
              "t_end_s", "model", "synthetic", "notes", "tare"}
 
@@ -142,6 +152,9 @@ class StudyCase:
     """Per reference table, its kind of check (consistency, closure, validation, drift)."""
     transfers: Mapping[Path, str] = field(default_factory=dict)
     """Per reference table, the reference-point transfer it states ("" when none)."""
+    miro_uncertainty: Any = None
+    """The ``[miro.uncertainty]`` inputs (:class:`aerodb.identify.budget.UncertaintyInputs`),
+    or None: the identification then gives the fit's statistical uncertainty only."""
 
     def references_of(self, kind: str) -> tuple[Path, ...]:
         """The reference tables of one kind of check, in the case file's order."""
@@ -377,8 +390,13 @@ def load_study_case(path: str | Path) -> StudyCase:
     variant = miro.get("variant", "cavity")
     if not isinstance(variant, str) or not variant:
         raise _err(where, f"key 'variant' must be a configuration name, got {variant!r}")
+    unc = None
+    if "uncertainty" in miro:
+        from aerodb.identify.budget import UncertaintyInputs
+
+        unc = UncertaintyInputs.from_mapping(miro["uncertainty"], where=f"{where}.uncertainty")
     return StudyCase(p, cfd, tests, miro_flow, references, baseline, data, variant, kinds,
-                     transfers)
+                     transfers, unc)
 
 
 def _references(

@@ -263,6 +263,25 @@ class Migration:
         return self.sqlite if dialect_name == "sqlite" else self.postgresql
 
 
+_CURRENT_VALUES_VIEW = """CREATE VIEW current_values AS
+SELECT v.vid, c.model, c.variant, c.cg_x_m, c.cg_datum, c.geometry,
+       k.mach, k.reynolds, k.p_pa, k.t_k, k.p0_pa, k.t0_k, k.alpha_rad,
+       k.alpha_min_rad, k.alpha_max_rad, k.roll_rad,
+       s.kind AS source_kind, s.program, s.program_version, s.facility, s.test_number,
+       s.citation, v.coefficient, v.method, v.moment_ref, v.moment_ref_x_m,
+       v.moment_ref_datum, v.value, v.unit, v.ref_length_m, v.ref_area_m2, v.normalisation,
+       v.uncertainty, v.uncertainty_kind, v.ci95_low, v.ci95_high, v.grade, v.rating, v.note,
+       cm.id AS commit_id, cm.committed_at, cm.author, cm.message
+FROM coefficient_values v
+JOIN configurations c ON c.id = v.configuration_id
+JOIN conditions k ON k.id = v.condition_id
+JOIN sources s ON s.id = v.source_id
+JOIN commits cm ON cm.seq = v.added_seq
+WHERE v.removed_seq IS NULL"""
+"""Every value as of the head, one row each with its configuration, condition, source and
+the commit that added it: what a spreadsheet or a SQL client opens (README "Schema")."""
+
+
 MIGRATIONS: tuple[Migration, ...] = (
     Migration(1, "commits, tags, dimensions and value versions", tuple(_CORE), tuple(_CORE)),
     Migration(
@@ -287,6 +306,12 @@ MIGRATIONS: tuple[Migration, ...] = (
             f"CREATE TRIGGER coefficient_values_frozen BEFORE UPDATE OF {_FROZEN_V3} "
             "ON coefficient_values FOR EACH ROW EXECUTE FUNCTION aerodb_immutable()",
         ),
+    ),
+    Migration(
+        4,
+        "the current_values view for SQL clients and spreadsheets",
+        (_CURRENT_VALUES_VIEW,),
+        (_CURRENT_VALUES_VIEW,),
     ),
 )
 LATEST_VERSION = MIGRATIONS[-1].version

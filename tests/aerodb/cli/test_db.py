@@ -9,6 +9,7 @@ import pytest
 from click.testing import CliRunner
 
 from aerodb.cli import cli
+from aerodb.db.schema import LATEST_VERSION
 
 REPO = Path(__file__).resolve().parents[3]
 TABLE1 = str(REPO / "cases/drev_isl_m2/reference/table1.toml")
@@ -30,8 +31,8 @@ def run(db_url):
 
 
 def test_full_cycle(run, tmp_path):
-    assert "schema v3" in run("init").output
-    assert "schema v3" in run("init").output  # safe to repeat
+    assert f"schema v{LATEST_VERSION}" in run("init").output
+    assert f"schema v{LATEST_VERSION}" in run("init").output  # safe to repeat
     out = run("ingest", TABLE1, TABLE2, "-m", "Paper Tables 1 and 2", "--author", "lm").output
     assert out.startswith("committed ") and "16 added" in out
     assert "nothing to commit: all 16 values" in run("ingest", TABLE1, TABLE2, "-m", "again").output

@@ -65,12 +65,12 @@ def test_a_v2_database_is_carried_over(db_url, today, record):
         conn.close()
     old_rows = len(legacy)
     with pytest.raises(
-        SchemaError, match="has schema v2; this aerodb needs v3: run `aerodb init`"
+        SchemaError, match="has schema v2; this aerodb needs v4: run `aerodb init`"
     ):
         open_db(db_url)
 
     with open_db(db_url, create=True) as db:  # `aerodb init`
-        assert db.schema_version == 3
+        assert db.schema_version == 4  # v2 -> v3 (methods) -> v4 (the view)
         assert db.verify() == 3  # every digest and commit id still checks
         head = db.head()
         assert (head.kind, head.message, head.author) == ("migrate", MESSAGE, "aerodb init")

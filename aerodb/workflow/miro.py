@@ -109,7 +109,7 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
     from aerodb.stereo.calibration.calibfile import load_calibration
     from aerodb.stereo.recordings import open_recording
     from aerodb.stereo.recordings.base import RecordingPair
-    from aerodb.stereo.synthetic.recipe import SyntheticRecipe, render_recipe
+    from aerodb.stereo.synthetic.recipe import SyntheticRecipe, load_rendered, render_recipe
     from aerodb.stereo.tracking.pipeline import track
 
     flow, ref = case.miro_flow, _model_reference(case)
@@ -121,8 +121,10 @@ def _run_test(case: StudyCase, test: MiroTest, *, cache: StepCache, out: Path,
 
         def render() -> Any:
             folder = renders.folder(cache.key("miro-render", {}, recipe.to_mapping()))
-            rec = render_recipe(recipe, folder, executor=executor,
-                                progress=_progress_bar(say, f"rendering {test.name}"))
+            rec = load_rendered(recipe, folder)  # another run's render of this very recipe
+            if rec is None:
+                rec = render_recipe(recipe, folder, executor=executor,
+                                    progress=_progress_bar(say, f"rendering {test.name}"))
             renders.prune(keep=folder)
             return rec
 

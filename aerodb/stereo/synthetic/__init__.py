@@ -37,6 +37,7 @@ __getattr__, __dir__, __all__ = attach(
         "recipe": [
             "SyntheticRecipe",
             "SyntheticRecording",
+            "load_rendered",
             "recipe_cameras",
             "recipe_layout",
             "recipe_motion",

@@ -103,6 +103,7 @@ __all__ = [
     "recipe_cameras",
     "recipe_layout",
     "recipe_motion",
+    "load_rendered",
     "render_recipe",
 ]
 
@@ -529,6 +530,47 @@ def _render_job(args: tuple) -> NDArray:
         occluders=occluders,
     )
     return img.astype(np.uint8 if storage == 8 else np.uint16, copy=False)
+
+
+def load_rendered(
+    recipe: SyntheticRecipe, out_dir: str | os.PathLike[str]
+) -> SyntheticRecording | None:
+    """A render of ``recipe`` already in ``out_dir``, or None.
+
+    :func:`render_recipe` writes ``recipe.json`` last (atomically), so its presence
+    with this very recipe means every file of the render is complete; a folder
+    with another recipe, a missing file or an interrupted render gives None (render
+    it again).  Rendering is deterministic (each frame seeded by the recipe), so a
+    stored render is the render.
+    """
+    out = Path(out_dir).resolve()
+    recipe_path = out / "recipe.json"
+    try:
+        stored = json.loads(recipe_path.read_text(encoding="utf-8"))
+    except (OSError, ValueError):
+        return None
+    if not isinstance(stored, dict) or stored.get("recipe") != json.loads(
+        json.dumps(recipe.to_mapping())
+    ):
+        return None
+    ext = str(recipe.header)
+    paths = [out / f"cam{k}.{ext}" for k in (1, 2)]
+    files = [*paths, *(p.with_suffix(".mraw") for p in paths), out / "calibration.json",
+             out / "markers.toml", out / "truth.parquet"]
+    if not all(p.is_file() for p in files):
+        return None
+    return SyntheticRecording(
+        cam1=paths[0],
+        cam2=paths[1],
+        calibration=out / "calibration.json",
+        layout=out / "markers.toml",
+        truth=out / "truth.parquet",
+        recipe_file=recipe_path,
+        recipe=recipe,
+        n_frames=recipe.n_frames,
+        fps=recipe.fps,
+        render_s=0.0,
+    )
 
 
 def render_recipe(

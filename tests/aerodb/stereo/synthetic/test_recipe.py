@@ -189,3 +189,20 @@ def test_rendering_does_not_depend_on_the_executor(tmp_path):
     for x, y in ((a.cam1, b.cam1), (a.cam2, b.cam2)):
         assert x.with_suffix(".mraw").read_bytes() == y.with_suffix(".mraw").read_bytes()
         assert x.read_bytes() == y.read_bytes()  # the header too (fixed date)
+
+
+def test_a_stored_render_is_found_only_for_its_own_complete_recipe(tmp_path):
+    from aerodb.stereo.synthetic.recipe import SyntheticRecipe, load_rendered, render_recipe
+
+    recipe = SyntheticRecipe.from_mapping({"duration_s": 0.005, "fps": 2000.0, "seed": 2})
+    assert load_rendered(recipe, tmp_path / "none") is None
+    made = render_recipe(recipe, tmp_path / "r")
+    found = load_rendered(recipe, tmp_path / "r")
+    assert found is not None
+    for name in ("cam1", "cam2", "calibration", "layout", "truth", "recipe_file"):
+        assert getattr(found, name) == getattr(made, name)
+    assert found.n_frames == made.n_frames == 10
+    other = SyntheticRecipe.from_mapping({"duration_s": 0.005, "fps": 2000.0, "seed": 3})
+    assert load_rendered(other, tmp_path / "r") is None  # another recipe: render it
+    (tmp_path / "r" / "cam2.mraw").unlink()
+    assert load_rendered(recipe, tmp_path / "r") is None  # an incomplete render

@@ -199,23 +199,13 @@ def integrate(path, fmt, time_, patches, case_path, variant, all_patches, p_ref,
           --ref-point 0.135,0,0 --mach 2 --p-inf 51122 --t-inf 166.7 \\
           --ref-length 0.04 --alpha-deg 2 --json
     """
-    from . import io
     from .coefficients import BodyAxes, ReferenceValues, body_coefficients
     from .integrate import integrate_pressure
 
     ref = _vector(ref_point, "--ref-point")
     q = _q_inf(mach, p_inf, t_inf, q_inf)
     patch_list = _integration_patches(patches, case_path, variant, all_patches)
-    surface = io.read_surface(path, format=fmt, time=_time(time_), patches=patch_list,
-                              rho_inf=rho_inf)
-    several = len(surface.patch_names) > 1
-    if patch_list is None and not all_patches and Path(path).is_dir() and several:
-        # a folder of surfaces holds whatever the solver sampled (a sting, the tunnel's
-        # walls): which patches are the model is the user's choice, not a silent default
-        raise click.UsageError(
-            f"{path} holds the patches {', '.join(surface.patch_names)}: say which are the "
-            "model's with --patches, or --case CASE --variant V (its [[cfd]] patches), or "
-            "integrate them all with --all-patches")
+    surface = _model_surface(path, fmt, time_, patch_list, all_patches, rho_inf)
     res = integrate_pressure(surface, p_ref=p_ref, ref_point=ref, fix=fix_orientation)
     out = res.to_dict()
     out["source"] = {"path": str(path), "format": surface.source.format,
@@ -247,6 +237,24 @@ def integrate(path, fmt, time_, patches, case_path, variant, all_patches, p_ref,
         c = out["coefficients"]
         click.echo(f"CX = {c['CX']:.6g}   CN = {c['CN']:.6g}   Cm = {c['Cm']:.6g}   "
                    f"(α = {alpha_deg:g}°, q = {q:.6g} Pa)")
+
+
+def _model_surface(path: Path, fmt: str, time_: str, patch_list: list[str] | None,
+                   all_patches: bool, rho_inf: float | None):
+    """Read a surface; a folder of several patches needs the model's patches named."""
+    from . import io
+
+    surface = io.read_surface(path, format=fmt, time=_time(time_), patches=patch_list,
+                              rho_inf=rho_inf)
+    if (patch_list is None and not all_patches and Path(path).is_dir()
+            and len(surface.patch_names) > 1):
+        # a folder of surfaces holds whatever the solver sampled (a sting, the tunnel's
+        # walls): which patches are the model is the user's choice, not a silent default
+        raise click.UsageError(
+            f"{path} holds the patches {', '.join(surface.patch_names)}: say which are the "
+            "model's with --patches, or --case CASE --variant V (its [[cfd]] patches), or "
+            "take them all with --all-patches")
+    return surface
 
 
 def _integration_patches(patches: str | None, case_path: Path | None, variant: str | None,
@@ -574,7 +582,6 @@ def export_cmd(paths, out, steps, fmt, time_, patches, case_path, variant, all_p
         --case cases/drev_isl_m2 --variant cavity --p-ref 51122 --ref-point 0.105,0,0 \\
         --mach 2 --p-inf 51122 --t-inf 166.7 --steps 0,1,2 --out cavity.pvd
     """
-    from . import io
     from .export import surface_dataset, write_collection, write_surface
     from .flow import FreeStream
 
@@ -598,18 +605,13 @@ def export_cmd(paths, out, steps, fmt, time_, patches, case_path, variant, all_p
         if len(values) != len(paths) or not all(math.isfinite(v) for v in values):
             raise click.BadParameter(f"{len(values)} finite steps for {len(paths)} surfaces",
                                      param_hint="--steps")
+    # every surface read and checked before anything is written: no half-written export
+    datasets = [surface_dataset(_model_surface(path, fmt, time_, patch_list, all_patches,
+                                               rho_inf),
+                                p_ref=p_ref, ref_point=ref, q_pa=None if fs is None else fs.q,
+                                p_inf_pa=None if fs is None else fs.p) for path in paths]
     written = []
-    for k, (path, step) in enumerate(zip(paths, values, strict=True)):
-        surface = io.read_surface(path, format=fmt, time=_time(time_), patches=patch_list,
-                                  rho_inf=rho_inf)
-        if patch_list is None and not all_patches and Path(path).is_dir() \
-                and len(surface.patch_names) > 1:
-            raise click.UsageError(
-                f"{path} holds the patches {', '.join(surface.patch_names)}: say which are the "
-                "model's with --patches, or --case CASE --variant V, or --all-patches")
-        ds = surface_dataset(surface, p_ref=p_ref, ref_point=ref,
-                             q_pa=None if fs is None else fs.q,
-                             p_inf_pa=None if fs is None else fs.p)
+    for k, (ds, step) in enumerate(zip(datasets, values, strict=True)):
         target = out.with_name(f"{out.stem}_{k}.vtp") if pvd else out
         written.append((step, write_surface(ds, target)))
     if pvd:

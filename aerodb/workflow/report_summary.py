@@ -60,7 +60,7 @@ def _verdict(row: Mapping, paper: tuple[float | None, float | None]) -> str:
         same = math.copysign(1, ours) == math.copysign(1, p_pct) and abs(ours) >= 0.5 * abs(p_pct)
         return (f"paper {p_pct:+.1f} %: {'reproduced' if same else 'NOT reproduced'}"
                 + ("" if same else " (inviscid Euler runs carry no base-flow physics: "
-                   "issue 14's viscous runs are needed)"))
+                   "a viscous computation of the base flow is needed)"))
     return (f"paper {p_pct:+.1f} % (barely changes): "
             + ("agrees" if abs(ours) < 2.0 else "differs"))
 

@@ -79,3 +79,12 @@ def test_tecplot_export_reads_back_with_the_same_face_data(tmp_path):
     assert fx.sum() == pytest.approx(ds.cell_data["force_N"][:, 0].sum(), rel=1e-9, abs=1e-12)
     with pytest.raises(InvalidArgumentError, match="unknown export format '.stl'"):
         write_surface(ds, tmp_path / "s.stl")
+
+
+def test_a_refused_surface_leaves_nothing_written(tmp_path):
+    """The second surface needs a choice of patches: the command stops before writing any."""
+    single = RUNS[0] / "0.001" / "nose.vtk"  # one patch's file: no choice needed
+    out = tmp_path / "x.pvd"
+    res = CliRunner().invoke(cli, ["export", str(single), str(RUNS[1]), "--out", str(out)])
+    assert res.exit_code == 2 and "holds the patches" in res.output
+    assert list(tmp_path.iterdir()) == []
